@@ -87,8 +87,13 @@ $(BUILD)/version.h: FORCE | $(BUILD)/obj
 run: all
 	$(SALTO_MPIRUN) -np $(NP) $(BUILD)/salto $(SCENE)
 
+# The analytic tests also run on the float32 build: its sweeps collide in float.
+FLOAT32_TESTS := test_fluid test_collide
 test: all $(TEST_BIN) venv
-	BUILD=$(BUILD) PYTHON=$(VENV)/bin/python tests/run_all.sh
+	$(Q)$(MAKE) --no-print-directory PRECISION=single BUILD=$(BUILD)/single \
+	  $(FLOAT32_TESTS:%=$(BUILD)/single/tests/%)
+	BUILD=$(BUILD) FLOAT32_TESTS="$(FLOAT32_TESTS:%=$(BUILD)/single/tests/%)" \
+	  PYTHON=$(VENV)/bin/python tests/run_all.sh
 
 # Open MPI leaks by design (and from plugins it unloads, which no suppression
 # can name), so leak checking is off under MPI; the fuzzer checks the parser's.

@@ -9,7 +9,14 @@
  * the populations, 19 values per cell. After an even step the post-collision
  * population i of cell n sits in slot opp(i) of n; after an odd step each slot
  * holds the pre-collision population of the next step in the natural place.
- * A step pair therefore leaves the field in the natural layout. */
+ * A step pair therefore leaves the field in the natural layout.
+ *
+ * What is stored is f_i - w_i, each population's deviation from the rest
+ * state at density 1 (the "shifted" populations of Lehmann et al. 2022). In
+ * float the rest state would take most of the 24 bits; shifted, a flow at
+ * Mach 0.01 keeps nearly all of them. Every code that touches f directly
+ * (the sweeps, the link fixups, the grains) knows it; field_get and
+ * field_set give and take the full populations. */
 #ifndef SALTO_FIELD_H
 #define SALTO_FIELD_H
 
@@ -20,8 +27,10 @@
 #include "lattice.h"
 
 /* The storage type of the populations, chosen when building (make
- * PRECISION=single): float halves the memory traffic of a step; arithmetic is
- * always in double, only storage rounds. */
+ * PRECISION=single): float halves the memory traffic of a step. The sweeps
+ * then collide in float too (collide.h's _f operators), since double
+ * arithmetic on 16-lane float data would bound the step instead of memory;
+ * boundaries, grains and diagnostics stay in double. */
 #ifdef SALTO_FLOAT32
 typedef float lb_real_t;
 #define LB_REAL_MPI MPI_FLOAT
@@ -49,15 +58,16 @@ static inline size_t field_index(const field_t *fd, int x, int y, int z) {
   return (size_t)(((ptrdiff_t)(x + 1) * fd->ly + (y + 1)) * fd->lz + (z + 1));
 }
 
-/* Natural-layout access to one cell's populations (valid between step pairs). */
+/* Natural-layout access to one cell's full populations (valid between step
+ * pairs). */
 static inline void field_get(const field_t *fd, size_t n, double f[LB_Q]) {
   for (int i = 0; i < LB_Q; ++i)
-    f[i] = fd->f[(size_t)i * fd->ncell + n];
+    f[i] = fd->f[(size_t)i * fd->ncell + n] + lb_w[i];
 }
 
 static inline void field_set(field_t *fd, size_t n, const double f[LB_Q]) {
   for (int i = 0; i < LB_Q; ++i)
-    fd->f[(size_t)i * fd->ncell + n] = (lb_real_t)f[i];
+    fd->f[(size_t)i * fd->ncell + n] = (lb_real_t)(f[i] - lb_w[i]);
 }
 
 /* Where a cell's populations are between the two steps of a pair, for code

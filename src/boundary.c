@@ -164,7 +164,7 @@ static int add_link(boundary_t *b, const field_t *fd, const decomp_t *d, int gro
   if (with_u)
     b->o.inlet(b->o.inlet_ctx, g[1], g[2], &s->u[3 * k]);
   if (with_previous)
-    s->previous[k] = lb_w[lb_opp[i]]; /* the rest state at density 1 */
+    s->previous[k] = 0.0; /* the rest state at density 1, as stored */
   return SALTO_OK;
 }
 
@@ -279,11 +279,12 @@ static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd
       const size_t n = s->n[k];
       const int i = s->dir[k];
       /* Momentum exchange: what left along c_i and what came back, less the
-       * rest state's share, so that the uniform background pressure of the
-       * lattice (which a bed partly buried in the wall does not balance)
-       * exerts no force: the force is that of the gauge pressure and shear. */
+       * rest state's share (the stored populations are already without it),
+       * so that the uniform background pressure of the lattice (which a bed
+       * partly buried in the wall does not balance) exerts no force: the
+       * force is that of the gauge pressure and shear. */
       double *m = momentum + 3 * ((ptrdiff_t)n / b->sx - 1);
-      const double exchanged = out + in - 2.0 * lb_w[i];
+      const double exchanged = out + in;
       for (int a = 0; a < 3; ++a)
         m[a] += exchanged * lb_c[i][a];
     }
@@ -303,7 +304,7 @@ static void apply_inlet(const boundary_t *b, const linkset_t *s, lb_real_t *f, c
       f[back(w, n, i)] = (lb_real_t)(f[post(w, n, i)] + 6.0 * lb_w[j] * cu);
     } else {
       const double usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-      f[back(w, n, i)] = (lb_real_t)(lb_w[j] * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq));
+      f[back(w, n, i)] = (lb_real_t)(lb_w[j] * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq)); /* less w_j */
     }
   }
 }
@@ -321,20 +322,22 @@ static double zou_he(const where_t *w, size_t n, int j) {
     } else if (lb_c[k][0] == 1)
       splus += fk;
   }
-  const double rho = 1.0, ux = -1.0 + (s0 + 2.0 * splus) / rho;
+  /* The rest state's share of s0 + 2 splus is exactly 1, so of the stored
+   * populations ux = -1 + (s0 + 2 splus + 1) / rho is their sum at rho = 1. */
+  const double rho = 1.0, ux = s0 + 2.0 * splus;
   return w->f[next(w, n, lb_opp[j])] + 2.0 * lb_w[j] * 3.0 * rho * lb_c[j][0] * ux -
          lb_c[j][1] * ny - lb_c[j][2] * nz;
 }
 
 static double convective(const where_t *w, size_t n, int j, ptrdiff_t sx, double previous) {
   const size_t up = n - sx;
-  double rho = 0.0, jx = 0.0;
+  double drho = 0.0, jx = 0.0; /* of the stored populations: rho - 1 */
   for (int k = 0; k < LB_Q; ++k) {
     const double fk = w->f[next(w, up, k)];
-    rho += fk;
+    drho += fk;
     jx += fk * lb_c[k][0];
   }
-  const double U = jx > 0.0 ? jx / rho : 0.0;
+  const double U = jx > 0.0 ? jx / (1.0 + drho) : 0.0;
   return (previous + U * w->f[next(w, up, j)]) / (1.0 + U);
 }
 

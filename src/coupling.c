@@ -209,10 +209,10 @@ static int cmp_size(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-/* A cell's populations for the coming step. */
+/* A cell's full populations for the coming step. */
 static void next_populations(const field_t *fd, int odd, size_t n, double f[LB_Q]) {
   for (int k = 0; k < LB_Q; ++k)
-    f[k] = fd->f[field_next(fd, odd, n, k)];
+    f[k] = fd->f[field_next(fd, odd, n, k)] + lb_w[k];
 }
 
 static void momentum_of(const double f[LB_Q], double p[3]) {
@@ -275,7 +275,7 @@ static void refill(coupling_t *c, int odd, size_t n, const int l[3], int k, doub
     }
   }
   for (int e = 0; e < LB_Q; ++e)
-    fd->f[field_next(fd, odd, n, e)] = (lb_real_t)f[e];
+    fd->f[field_next(fd, odd, n, e)] = (lb_real_t)(f[e] - lb_w[e]);
   momentum_of(f, p);
 }
 
@@ -427,7 +427,7 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
     for (int a = 0; a < 3; ++a)
       r[q][a] += 0.5 * lb_c[k->i][a];
     surface_velocity(g, r[q], u[q]);
-    out[q] = fd->f[field_post(fd, odd, k->n, k->i)];
+    out[q] = fd->f[field_post(fd, odd, k->n, k->i)] + lb_w[k->i];
     const double cu = lb_c[k->i][0] * u[q][0] + lb_c[k->i][1] * u[q][1] + lb_c[k->i][2] * u[q][2];
     in[q] = out[q] - 6.0 * lb_w[k->i] * cu;
     returned += in[q];
@@ -438,7 +438,7 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
     const link_t *k = &c->links[first + q];
     if (c->o.bounce == COUPLING_HDBB)
       in[q] = rho_bar * equilibrium_1(lb_opp[k->i], u[q]);
-    fd->f[field_back(fd, odd, k->n, k->i)] = (lb_real_t)in[q];
+    fd->f[field_back(fd, odd, k->n, k->i)] = (lb_real_t)(in[q] - lb_w[k->i]);
     double p[3];
     for (int a = 0; a < 3; ++a) {
       p[a] = (out[q] + in[q] - 2.0 * lb_w[k->i]) * lb_c[k->i][a];

@@ -50,7 +50,7 @@ void field_fill_rest(field_t *fd, double rho) {
   for (int i = 0; i < LB_Q; ++i) {
     lb_real_t *fi = fd->f + (size_t)i * fd->ncell;
     for (size_t n = 0; n < fd->ncell; ++n)
-      fi[n] = (lb_real_t)(lb_w[i] * rho);
+      fi[n] = (lb_real_t)(lb_w[i] * (rho - 1.0));
   }
 }
 

@@ -168,9 +168,9 @@ void lbm_free(lbm_t **lb) {
     for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {                \
       const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s]; \
       _Pragma("omp simd") for (size_t n = first; n < last; ++n) {                     \
-        double c[LB_Q];                                                               \
+        lb_real_t c[LB_Q];                                                            \
         LB_FOR_EACH(EVEN_LOAD)                                                        \
-        collide_##op(c, &cp, les);                                                    \
+        COLLIDE_REAL(collide_##op)(c, &cp, les);                                      \
         LB_FOR_EACH(EVEN_STORE)                                                       \
       }                                                                               \
     }                                                                                 \
@@ -185,18 +185,18 @@ void lbm_free(lbm_t **lb) {
     for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {                \
       const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s]; \
       _Pragma("omp simd") for (size_t n = first; n < last; ++n) {                     \
-        double c[LB_Q];                                                               \
+        lb_real_t c[LB_Q];                                                            \
         LB_FOR_EACH(ODD_LOAD)                                                         \
-        collide_##op(c, &cp, les);                                                    \
+        COLLIDE_REAL(collide_##op)(c, &cp, les);                                      \
         LB_FOR_EACH(ODD_STORE)                                                        \
       }                                                                               \
     }                                                                                 \
   }
 
 #define EVEN_LOAD(i) c[i] = f[(size_t)(i) * N + n];
-#define EVEN_STORE(i) f[(size_t)lb_opp[i] * N + n] = (lb_real_t)c[i];
+#define EVEN_STORE(i) f[(size_t)lb_opp[i] * N + n] = c[i];
 #define ODD_LOAD(i) c[i] = f[(size_t)lb_opp[i] * N + n - off[i]];
-#define ODD_STORE(i) f[(size_t)(i) * N + n + off[i]] = (lb_real_t)c[i];
+#define ODD_STORE(i) f[(size_t)(i) * N + n + off[i]] = c[i];
 
 DEFINE_SWEEPS(bgk, 0)
 DEFINE_SWEEPS(bgk, 1)
@@ -342,6 +342,7 @@ void lbm_run_moments(const lbm_t *lb, size_t n, int len, double *rho, double *u[
   }
   const double *g = lb->cp.g;
   for (int k = 0; k < len; ++k) {
+    rho[k] += 1.0; /* the stored populations are f - w, and sum w = 1 */
     ux[k] = (ux[k] + 0.5 * rho[k] * g[0]) / rho[k];
     uy[k] = (uy[k] + 0.5 * rho[k] * g[1]) / rho[k];
     uz[k] = (uz[k] + 0.5 * rho[k] * g[2]) / rho[k];

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole suite: every cmocka program on 2 ranks (those listed in MANY_RANKS
-# also on 1, 3 and 4), then every shell test. Fails if any of them fails.
+# also on 1, 3 and 4), the float32 builds of FLOAT32_TESTS, then every shell
+# test. Fails if any of them fails.
 set -u
 BUILD=${BUILD:-build}
 export BUILD
@@ -31,6 +32,9 @@ for t in "$BUILD"/tests/test_*; do
   for np in $ranks; do
     run "$name on $np ranks" $SALTO_MPIRUN -np "$np" "$t"
   done
+done
+for t in ${FLOAT32_TESTS:-}; do
+  run "$(basename "$t") in float32 on 2 ranks" $SALTO_MPIRUN -np 2 "$t"
 done
 for t in tests/test_*.sh; do
   run "$(basename "$t")" "$t"

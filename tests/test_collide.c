@@ -7,6 +7,7 @@
 #include <stdlib.h>
 
 #include "lb_box.h"
+#include "lb_cell.h"
 
 static const char *const kind_name[COLLIDE_NKINDS] = {
     [COLLIDE_BGK] = "BGK", [COLLIDE_TRT] = "TRT", [COLLIDE_MRT] = "MRT",
@@ -21,6 +22,7 @@ static collide_params_t params(collide_kind_t kind, double omega, const double g
 }
 
 static void collide(double f[LB_Q], const collide_params_t *p, int les) {
+  lb_cell_shift(f, -1.0);
   switch (p->kind) {
   case COLLIDE_BGK: collide_bgk(f, p, les); break;
   case COLLIDE_TRT: collide_trt(f, p, les); break;
@@ -28,6 +30,7 @@ static void collide(double f[LB_Q], const collide_params_t *p, int les) {
   case COLLIDE_REGULARIZED: collide_regularized(f, p, les); break;
   case COLLIDE_NKINDS: break;
   }
+  lb_cell_shift(f, 1.0);
 }
 
 
@@ -102,6 +105,21 @@ static void test_conservation_and_fixed_point(void **state) {
     }
 }
 
+/* The Smagorinsky rate of full populations f at (rho, u), from the norm of
+ * their non-equilibrium flux. */
+static double les_omega_reference(const double f[LB_Q], double rho, const double u[3],
+                                  const collide_params_t *p) {
+  double feq[LB_Q], fneq[LB_Q], pi[3][3], norm = 0.0;
+  lb_equilibrium(rho, u, feq);
+  for (int i = 0; i < LB_Q; ++i)
+    fneq[i] = f[i] - feq[i];
+  flux(fneq, pi);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      norm += pi[a][b] * pi[a][b];
+  return collide_les_omega_pi(sqrt(norm), rho, p->omega, p->smagorinsky);
+}
+
 /* ---- TRT against its definition, and against BGK ---- */
 
 static void trt_reference(double f[LB_Q], const collide_params_t *p, int les) {
@@ -111,7 +129,7 @@ static void trt_reference(double f[LB_Q], const collide_params_t *p, int les) {
   for (int a = 0; a < 3; ++a)
     F[a] = rho * p->g[a], u[a] = (j[a] + 0.5 * F[a]) / rho;
   lb_equilibrium(rho, u, feq);
-  const double wp = les ? collide_les_omega(f, rho, u, p->omega, p->smagorinsky) : p->omega;
+  const double wp = les ? les_omega_reference(f, rho, u, p) : p->omega;
   const double wm = 1.0 / (0.5 + p->trt_magic / (1.0 / wp - 0.5));
   double out[LB_Q];
   for (int i = 0; i < LB_Q; ++i) {
@@ -140,7 +158,7 @@ static void test_trt_reference_and_bgk_limit(void **state) {
     for (int les = 0; les <= 1; ++les) {
       perturbed_state(f);
       perturbed_state(ref);
-      collide_trt(f, &p, les);
+      ON_FULL(f, collide_trt(f, &p, les));
       trt_reference(ref, &p, les);
       worst_ref = fmax(worst_ref, max_diff(f, ref));
     }
@@ -150,8 +168,8 @@ static void test_trt_reference_and_bgk_limit(void **state) {
     pb.kind = COLLIDE_BGK;
     perturbed_state(f);
     perturbed_state(ref);
-    collide_trt(f, &p, 0);
-    collide_bgk(ref, &pb, 0);
+    ON_FULL(f, collide_trt(f, &p, 0));
+    ON_FULL(ref, collide_bgk(ref, &pb, 0));
     worst_bgk = fmax(worst_bgk, max_diff(f, ref));
   }
   mpi_test_print("TRT against its definition (LES off and on) %.1e, against BGK at "
@@ -224,7 +242,7 @@ static void mrt_reference(double f[LB_Q], const collide_params_t *p, int les,
       cu += lb_c[i][a] * u[a], cF += lb_c[i][a] * F[a], uF += u[a] * F[a];
     src[i] = lb_w[i] * (3.0 * (cF - uF) + 9.0 * cu * cF);
   }
-  const double snu = les ? collide_les_omega(f, rho, u, p->omega, p->smagorinsky) : p->omega;
+  const double snu = les ? les_omega_reference(f, rho, u, p) : p->omega;
   double dm[LB_Q];
   for (int k = 0; k < LB_Q; ++k) {
     double m = 0.0, meq = 0.0, fs = 0.0, norm = 0.0;
@@ -263,7 +281,7 @@ static void test_mrt_matrix_form(void **state) {
         double f[LB_Q], ref[LB_Q];
         perturbed_state(f);
         perturbed_state(ref);
-        collide_mrt(f, &p, les);
+        ON_FULL(f, collide_mrt(f, &p, les));
         mrt_reference(ref, &p, les, &r);
         worst[les] = fmax(worst[les], max_diff(f, ref));
       }
@@ -286,15 +304,15 @@ static void test_mrt_limits(void **state) {
                                      .s_q = omega, .s_m = omega, .magic = 0.0};
     perturbed_state(f);
     perturbed_state(ref);
-    collide_mrt_with_rates(f, &p, 0, &all);
-    collide_bgk(ref, &p, 0);
+    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, &all));
+    ON_FULL(ref, collide_bgk(ref, &p, 0));
     worst_bgk = fmax(worst_bgk, max_diff(f, ref));
     const collide_mrt_rates_t two = {.s_e = omega, .s_eps = omega, .s_pi = omega,
                                      .magic = p.trt_magic};
     perturbed_state(f);
     perturbed_state(ref);
-    collide_mrt_with_rates(f, &p, 0, &two);
-    collide_trt(ref, &p, 0);
+    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, &two));
+    ON_FULL(ref, collide_trt(ref, &p, 0));
     worst_trt = fmax(worst_trt, max_diff(f, ref));
   }
   mpi_test_print("MRT with one rate against BGK %.1e, with two rates against TRT %.1e\n",
@@ -336,12 +354,12 @@ static void test_regularized_is_bgk_on_projection(void **state) {
     perturbed_state(f);
     hermite_projection(f, g, ref);
     perturbed_state(raw);
-    collide_regularized(f, &p, 0);
-    collide_bgk(ref, &p, 0);
+    ON_FULL(f, collide_regularized(f, &p, 0));
+    ON_FULL(ref, collide_bgk(ref, &p, 0));
     worst = fmax(worst, max_diff(f, ref));
     /* Up to second order the projection changes nothing: the same momentum
      * flux as BGK on the unprojected populations. */
-    collide_bgk(raw, &p, 0);
+    ON_FULL(raw, collide_bgk(raw, &p, 0));
     flux(f, pf);
     flux(raw, pr);
     for (int a = 0; a < 3; ++a)
@@ -357,8 +375,8 @@ static void test_regularized_is_bgk_on_projection(void **state) {
     double f[LB_Q], ref[LB_Q];
     perturbed_state(f);
     hermite_projection(f, zero, ref);
-    collide_regularized(f, &p, 1);
-    collide_bgk(ref, &p, 1);
+    ON_FULL(f, collide_regularized(f, &p, 1));
+    ON_FULL(ref, collide_bgk(ref, &p, 1));
     worst = fmax(worst, max_diff(f, ref));
   }
   mpi_test_print("regularized against BGK on the projection (LES off and on) %.1e; flux "
@@ -440,8 +458,16 @@ static void test_poiseuille_exact_at_magic(void **state) {
                  e[0], e[1], e[2]);
   mpi_test_print("MRT Lambda 3/16 plane Poiseuille L2 error: H=8 %.2e, H=16 %.2e, H=32 %.2e\n",
                  m[0], m[1], m[2]);
+#ifdef SALTO_FLOAT32
+  /* In float storage the steady state carries the rounding of its ~1e4
+   * steps: 2e-5 at most here, where double reaches 1e-13 (TRT) and 8e-9 (MRT,
+   * its O(Ma^2) remainder). Still two orders below the slip error of any
+   * other Lambda (test_poiseuille_converges). */
+  assert_all_true(e[0] < 1e-4 && e[1] < 1e-4 && e[2] < 1e-4 && m[2] < 1e-4);
+#else
   assert_all_true(e[0] < 1e-10 && e[1] < 1e-10 && e[2] < 1e-10);
   assert_all_true(m[2] < 1e-7);
+#endif
 }
 
 /* Second order where the wall slips: TRT and MRT at Lambda = 1/4 (off the

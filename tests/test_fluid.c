@@ -52,7 +52,14 @@ static void test_mass_conserved_periodic_box(void **state) {
   box_run(&b, 1000);
   const double m1 = box_mass(&b);
   mpi_test_print("mass drift over 1000 steps: %.3e (relative)\n", fabs(m1 - m0) / m0);
+#ifdef SALTO_FLOAT32
+  /* Float storage rounds every population at each step (2^-24 of its
+   * deviation from the rest state): the mass drifts by that rounding's random
+   * walk, 4.5e-9 here, where double keeps it to 1e-13. */
+  assert_all_true(fabs(m1 - m0) / m0 < 1e-7);
+#else
   assert_all_true(fabs(m1 - m0) / m0 < 1e-12);
+#endif
   box_close(&b);
 }
 
