@@ -35,6 +35,13 @@ typedef struct {
   double grains;     /* the step hook: grain coupling and motion */
 } lbm_timing_t;
 
+/* Adds the time since *t to *bucket and restarts *t. */
+static inline void lbm_lap(double *bucket, double *t) {
+  const double now = MPI_Wtime();
+  *bucket += now - *t;
+  *t = now;
+}
+
 /* Collective. d is borrowed and must outlive the solver. An inlet or outlet
  * needs x closed (not periodic). Populations start at rest at density 1. */
 int lbm_create_with(const decomp_t *d, const lbm_options_t *o, lbm_t **out);

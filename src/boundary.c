@@ -1,5 +1,6 @@
 #include "boundary.h"
 
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -13,8 +14,9 @@ typedef struct {
   unsigned char *dir;
   /* Walls and bed: the value sent back is w0 f[a] + w1 f[b] + w2 f[c] written
    * to f[dst], with (dst, a, b, c) for the even then the odd step, worked out
-   * once from the mask: 8 indices and 3 weights per link. */
-  size_t *gather;
+   * once from the mask: 8 indices and 3 weights per link. The indices are
+   * 32-bit, which halves what a fixup reads besides the populations. */
+  uint32_t *gather;
   double *weight;
   double *u;         /* inlet: 3 velocity components per link */
   double *previous;  /* convective outlet: the value sent at the last step */
@@ -39,7 +41,7 @@ static int linkset_grow(linkset_t *s, int with_gather, int with_u, int with_prev
   if (dir) s->dir = dir;
   int ok = n && dir;
   if (with_gather && ok) {
-    size_t *gi = realloc(s->gather, 8 * cap * sizeof *gi);
+    uint32_t *gi = realloc(s->gather, 8 * cap * sizeof *gi);
     if (gi) s->gather = gi;
     double *wt = realloc(s->weight, 3 * cap * sizeof *wt);
     if (wt) s->weight = wt;
@@ -110,24 +112,24 @@ static inline size_t back(const where_t *w, size_t n, int i) {
  * difference into a flow that does not pass (README, "Known limits").
  * Elsewhere, where the cell behind is not fluid, halfway. */
 static void wall_gather(const where_t *w, const unsigned char *mask, ptrdiff_t sx, size_t n,
-                        int i, double q, size_t g[4], double wt[3]) {
+                        int i, double q, uint32_t g[4], double wt[3]) {
   const size_t behind = n - w->off[i];
-  g[0] = back(w, n, i);
-  g[1] = g[2] = g[3] = post(w, n, i);
+  g[0] = (uint32_t)back(w, n, i);
+  g[1] = g[2] = g[3] = (uint32_t)post(w, n, i);
   wt[0] = 1.0;
   wt[1] = wt[2] = 0.0;
   if (q >= 0.5) {
-    g[2] = post(w, n, lb_opp[i]);
+    g[2] = (uint32_t)post(w, n, lb_opp[i]);
     wt[0] = 1.0 / (2.0 * q);
     wt[1] = 1.0 - wt[0];
   } else if (mask[behind] == CELL_FLUID) {
-    g[2] = post(w, behind, i);
+    g[2] = (uint32_t)post(w, behind, i);
     wt[0] = 2.0 * q;
     wt[1] = 1.0 - wt[0];
   } else if (mask[behind] == CELL_OUTLET && mask[behind - sx] == CELL_FLUID &&
              mask[behind - 2 * sx] == CELL_FLUID) {
-    g[2] = post(w, behind - sx, i);
-    g[3] = post(w, behind - 2 * sx, i);
+    g[2] = (uint32_t)post(w, behind - sx, i);
+    g[3] = (uint32_t)post(w, behind - 2 * sx, i);
     wt[0] = 2.0 * q;
     wt[1] = 2.0 * (1.0 - wt[0]);
     wt[2] = -(1.0 - wt[0]);
@@ -187,6 +189,12 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
   b->nx = fd->nx;
   b->sx = fd->sx;
   b->inlet_scale = 1.0;
+  if ((uint64_t)LB_Q * fd->ncell > UINT32_MAX) {
+    free(b);
+    return err_set(SALTO_ERR_INPUT, "a slab of %zu cells is too large for the boundary links' "
+                   "32-bit indices (at most %.0f): use more ranks", fd->ncell,
+                   (double)UINT32_MAX / LB_Q);
+  }
   b->bed_momentum = calloc(3 * (size_t)fd->nx, sizeof *b->bed_momentum);
   int rc = b->bed_momentum ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory");
   for (int x = 0; x < fd->nx && !rc; ++x) {
@@ -270,7 +278,7 @@ void boundary_take_bed_momentum(boundary_t *b, double *planes) {
 static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd,
                         double *momentum) {
   for (size_t k = 0; k < s->count; ++k) {
-    const size_t *g = &s->gather[8 * k + 4 * odd];
+    const uint32_t *g = &s->gather[8 * k + 4 * odd];
     const double *wt = &s->weight[3 * k];
     const double out = f[g[1]];
     const double in = wt[0] * out + wt[1] * f[g[2]] + wt[2] * f[g[3]];

@@ -122,6 +122,7 @@ int lbm_create_with(const decomp_t *d, const lbm_options_t *o, lbm_t **out) {
     rc = build_spans(lb);
   }
   if (!rc) rc = boundary_create(lb->fd, d, &o->boundary, &lb->bound);
+  rc = err_agree(d->comm, rc); /* memory and slab size can fail on some ranks only */
   if (rc) {
     lbm_free(&lb);
     return rc;
@@ -243,13 +244,6 @@ static void fold_planes(lbm_t *lb, int x0, int x1) {
  * Every even-step fixup comes before any odd sweep: an open boundary or an
  * interpolated wall reads slots of the cells upstream, which their odd sweep
  * would overwrite. */
-/* Adds the time since *t to *bucket and restarts *t. */
-static void lap(double *bucket, double *t) {
-  const double now = MPI_Wtime();
-  *bucket += now - *t;
-  *t = now;
-}
-
 int lbm_step_pair(lbm_t *lb) {
   field_t *fd = lb->fd;
   lbm_timing_t *tm = &lb->timing;
@@ -261,47 +255,47 @@ int lbm_step_pair(lbm_t *lb) {
   even_planes(lb, 0, 1);
   if (last)
     even_planes(lb, last, nx);
-  lap(&tm->sweeps, &t);
+  lbm_lap(&tm->sweeps, &t);
   fill_planes(lb, 0, 1);
   if (last)
     fill_planes(lb, last, nx);
   CHECK(field_halo_start(lb->halo, FIELD_HALO_PULL));
-  lap(&tm->ghosts, &t);
+  lbm_lap(&tm->ghosts, &t);
   even_planes(lb, inner0, inner1);
-  lap(&tm->sweeps, &t);
+  lbm_lap(&tm->sweeps, &t);
   fill_planes(lb, inner0, inner1);
-  lap(&tm->ghosts, &t);
+  lbm_lap(&tm->ghosts, &t);
   boundary_apply(lb->bound, fd, LINKS_INNER, 0);
-  lap(&tm->boundaries, &t);
+  lbm_lap(&tm->boundaries, &t);
   CHECK(field_halo_finish(lb->halo));
-  lap(&tm->halo_wait, &t);
+  lbm_lap(&tm->halo_wait, &t);
   boundary_apply(lb->bound, fd, LINKS_EDGE, 0);
-  lap(&tm->boundaries, &t);
+  lbm_lap(&tm->boundaries, &t);
   if (lb->hook)
     CHECK(lb->hook(lb->hook_ctx, 0));
-  lap(&tm->grains, &t);
+  lbm_lap(&tm->grains, &t);
   odd_planes(lb, inner0, inner1);
   odd_planes(lb, 0, 1);
   if (last)
     odd_planes(lb, last, nx);
-  lap(&tm->sweeps, &t);
+  lbm_lap(&tm->sweeps, &t);
 
   CHECK(field_halo_start(lb->halo, FIELD_HALO_PUSH));
   fold_planes(lb, inner0, inner1);
-  lap(&tm->ghosts, &t);
+  lbm_lap(&tm->ghosts, &t);
   boundary_apply(lb->bound, fd, LINKS_INNER, 1);
-  lap(&tm->boundaries, &t);
+  lbm_lap(&tm->boundaries, &t);
   CHECK(field_halo_finish(lb->halo));
-  lap(&tm->halo_wait, &t);
+  lbm_lap(&tm->halo_wait, &t);
   fold_planes(lb, 0, 1);
   if (last)
     fold_planes(lb, last, nx);
-  lap(&tm->ghosts, &t);
+  lbm_lap(&tm->ghosts, &t);
   boundary_apply(lb->bound, fd, LINKS_EDGE, 1);
-  lap(&tm->boundaries, &t);
+  lbm_lap(&tm->boundaries, &t);
   if (lb->hook)
     CHECK(lb->hook(lb->hook_ctx, 1));
-  lap(&tm->grains, &t);
+  lbm_lap(&tm->grains, &t);
   return SALTO_OK;
 }
 

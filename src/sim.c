@@ -29,6 +29,8 @@ struct sim_s {
   int restarted;
   snapshot_series_t *snaps; /* owned; NULL without snapshots */
   double wall_seconds;
+  double output_seconds;  /* snapshots, checkpoints, the trajectory record */
+  double check_seconds;   /* the stability check, the bed force tally, progress */
   diag_totals_t initial;
   double *bed_momentum;   /* owned: per local plane, over the averaging window */
   long bed_steps;         /* steps in that window */
@@ -458,6 +460,7 @@ int sim_run(sim_t *s) {
   const double t0 = MPI_Wtime();
   int rc = SALTO_OK;
   long tallied = s->step;
+  double t = t0;
   if (s->trajectory && s->step == 0)
     rc = record_grains(s);
   rc = err_agree(s->comm, rc);
@@ -467,30 +470,36 @@ int sim_run(sim_t *s) {
     if (!rc)
       rc = snapshot_if_due(s);
   }
+  lbm_lap(&s->output_seconds, &t);
   while (s->step < s->o->steps && !rc) {
     if (s->o->inlet_u)
       boundary_set_inlet_scale(lbm_boundary(s->lb), inlet_scale(s));
     rc = lbm_step_pair(s->lb);
     s->step += 2;
+    t = MPI_Wtime();
     if (!rc && s->grains)
       rc = err_agree(s->comm, record_grains(s));
     if (!rc)
       rc = snapshot_if_due(s);
+    lbm_lap(&s->output_seconds, &t);
     if (!rc && (s->step % s->o->check_interval == 0 || s->step == s->o->steps)) {
       rc = diag_check(s->lb, s->step, RUNAWAY_SPEED);
       tally_bed(s, s->step - tallied);
       tallied = s->step;
+      lbm_lap(&s->check_seconds, &t);
       const long every = s->o->checkpoint_interval;
       const int due = every > 0 && (s->step % every == 0 || s->step == s->o->steps);
       const int stop = !rc && stop_now(s);
       if (!rc && (due || stop))
         rc = write_checkpoint(s);
+      lbm_lap(&s->output_seconds, &t);
       if (!rc && stop)
         rc = err_set(SALTO_STOPPED, "stopped on a signal at step %ld after writing a checkpoint; "
                      "continue with: salto --restart %s", s->step, s->o->output_dir);
     }
     if (!rc && (s->step % s->o->progress_interval == 0 || s->step == s->o->steps))
       progress_line(s, MPI_Wtime() - t0);
+    lbm_lap(&s->check_seconds, &t);
   }
   s->wall_seconds = MPI_Wtime() - t0;
   if (rc)
@@ -533,6 +542,7 @@ typedef struct {
 /* Where the time went (the mean over the ranks) and the memory. */
 typedef struct {
   lbm_timing_t t;
+  double output, checks;     /* seconds, as sim_t's */
   double peak_rss;           /* bytes, summed over the ranks */
 } perf_t;
 
@@ -560,15 +570,18 @@ static double peak_rss(void) {
 
 static int gather_perf(const sim_t *s, perf_t *p) {
   const lbm_timing_t *t = lbm_timing(s->lb);
-  double mine[6] = {t->sweeps, t->boundaries, t->ghosts, t->halo_wait, peak_rss(), t->grains},
-         all[6];
-  MPI_CHECK(MPI_Allreduce(mine, all, 6, MPI_DOUBLE, MPI_SUM, s->comm));
+  double mine[8] = {t->sweeps,  t->boundaries, t->ghosts,        t->halo_wait,
+                    peak_rss(), t->grains,     s->output_seconds, s->check_seconds},
+         all[8];
+  MPI_CHECK(MPI_Allreduce(mine, all, 8, MPI_DOUBLE, MPI_SUM, s->comm));
   p->t.sweeps = all[0] / s->size;
   p->t.boundaries = all[1] / s->size;
   p->t.ghosts = all[2] / s->size;
   p->t.halo_wait = all[3] / s->size;
   p->peak_rss = all[4];
   p->t.grains = all[5] / s->size;
+  p->output = all[6] / s->size;
+  p->checks = all[7] / s->size;
   return SALTO_OK;
 }
 
@@ -579,8 +592,9 @@ static void json_perf(FILE *out, const sim_t *s, const perf_t *p) {
   json_number(out, "boundaries_share", p->t.boundaries / w, ",");
   json_number(out, "ghosts_share", p->t.ghosts / w, ",");
   json_number(out, "halo_wait_share", p->t.halo_wait / w, ",");
-  if (s->grains)
-    json_number(out, "grains_share", p->t.grains / w, ",");
+  json_number(out, "grains_share", p->t.grains / w, ",");
+  json_number(out, "output_share", p->output / w, ",");
+  json_number(out, "checks_share", p->checks / w, ",");
   json_number(out, "peak_rss_bytes", p->peak_rss, ",");
   json_number(out, "bytes_per_cell", p->peak_rss / total_cells(s->o), "");
   fprintf(out, "  },\n");

@@ -2,8 +2,8 @@
 # make bench: memory bandwidth, the sweep's MLUPS per collision operator and
 # precision on 1 and 2 ranks against the roofline of its access pattern, a
 # whole step of the coarse and the full paper scene with where its time goes,
-# the memory per cell, and the snapshot write bandwidth on 2 ranks. Prints a
-# table; writes build/bench.json.
+# what the features a scene lacks cost it, the memory per cell, and the
+# snapshot write bandwidth on 2 ranks. Prints a table; writes build/bench.json.
 set -u
 BUILD=${BUILD:-build}
 MPIRUN=${SALTO_MPIRUN:-mpirun --oversubscribe --allow-run-as-root}
@@ -20,7 +20,7 @@ for np in 1 2; do
   cat "$OUT/bw$np.json"
 done
 
-echo "== sweep MLUPS on tests/bench/box.ini (320 x 256 x 192, periodic)"
+echo "== sweep MLUPS on tests/bench/box.ini (320 x 256 x 192, periodic; the best of 3 runs)"
 printf '%-12s %-7s %5s %10s %10s %8s %9s %9s\n' operator storage ranks "sweep" "step" "B/cell" roofline fraction
 kernels=""
 for op in bgk trt mrt regularized; do
@@ -29,11 +29,22 @@ for op in bgk trt mrt regularized; do
     [ $prec = single ] && bin="$BUILD/single/salto" && bytes=152
     for np in 1 2; do
       run="$OUT/box-$op-$prec-$np"
-      $MPIRUN -np $np "$bin" tests/bench/box.ini output.dir="$run" collision.operator=$op >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+      sweep=0
+      # Other tenants of the memory bus make single runs vary by a few %.
+      for rep in 1 2 3; do
+        $MPIRUN -np $np "$bin" tests/bench/box.ini output.dir="$run-$rep" collision.operator=$op \
+          >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+        r="$run-$rep/summary.json"
+        cells=$(field fluid_cells "$r"); steps=$(field steps "$r"); wall=$(field wall_seconds "$r")
+        this=$(calc "$cells * $steps / ($(field sweeps_share "$r") * $wall) / 1e6")
+        if awk "BEGIN { exit !($this > $sweep) }"; then
+          sweep=$this; rm -rf "$run"; mv "$run-$rep" "$run"
+        else
+          rm -rf "$run-$rep"
+        fi
+      done
       s="$run/summary.json"
-      cells=$(field fluid_cells "$s"); steps=$(field steps "$s"); wall=$(field wall_seconds "$s")
-      share=$(field sweeps_share "$s"); step=$(calc "$(field mlups "$s")")
-      sweep=$(calc "$cells * $steps / ($share * $wall) / 1e6")
+      step=$(calc "$(field mlups "$s")")
       bw=$(field update19 "$OUT/bw$np.json")
       roof=$(calc "$bw * 1e9 / $bytes / 1e6")
       frac=$(calc "$sweep / $roof")
@@ -43,22 +54,37 @@ for op in bgk trt mrt regularized; do
   done
 done
 
-echo "== whole step of the paper scene (q0.84 with its grain in the flow, 2 ranks, 40 steps)"
-printf '%-6s %12s %12s %8s %8s %8s %8s %8s %8s\n' scene "MLUPS fluid" "MLUPS cells" sweeps bounds ghosts halo grains "B/cell"
+echo "== features a scene does not have cost it nothing: the kernel box (no walls, grains or output), BGK float64, 2 ranks"
+s="$OUT/box-bgk-double-2/summary.json"
+absent=$(calc "$(field boundaries_share "$s") + $(field grains_share "$s") + $(field output_share "$s")")
+printf 'boundaries %s, grains %s, output %s of the step: %s in all\n' "$(field boundaries_share "$s")" \
+  "$(field grains_share "$s")" "$(field output_share "$s")" "$absent"
+
+echo "== whole step of the paper scene (q0.84 with its grain in the flow and its snapshots, 2 ranks, 40 steps)"
+printf '%-6s %11s %11s %7s %7s %7s %7s %7s %7s %7s %7s\n' scene "MLUPS fluid" "MLUPS cells" sweeps bounds ghosts halo grains output checks "B/cell"
 scenes=""
 for res in d10 d30; do
   run="$OUT/paper-$res"
-  dt=$(sed -n 's/^dt = \([0-9.]*\) us/\1/p' input/paper/q0.84-$res.ini)
-  $MPIRUN -np 2 "$BUILD/salto" input/paper/q0.84-$res.ini output.dir="$run" output.fields=false \
+  scene=input/paper/q0.84-$res.ini
+  dt=$(sed -n 's/^dt = \([0-9.]*\) us/\1/p' $scene)
+  every=$(sed -n 's/^snapshot_interval = \([0-9.]*\) ms/\1/p' $scene)
+  rm -rf "$run"
+  $MPIRUN -np 2 "$BUILD/salto" $scene output.dir="$run" output.fields=false \
     "time.duration=$(calc "40 * $dt") us" diagnostics.check_interval=40 grains.release_time=0 \
     >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
   s="$run/summary.json"
-  printf '%-6s %12s %12s %8s %8s %8s %8s %8s %8s\n' $res "$(calc "$(field mlups "$s")")" \
+  # One snapshot (the initial one) in 40 steps over-weighs it: the share at
+  # the scene's own cadence is its cost over that of a cadence's steps.
+  wall=$(field wall_seconds "$s")
+  snap=$(calc "$(field snapshot_seconds "$s") / $(field snapshots_written "$s")")
+  step=$(calc "$wall * (1 - $(field output_share "$s")) / 40")
+  output=$(calc "($wall * $(field output_share "$s") - $snap) / $wall + $snap / ($snap + $every * 1000 / $dt * $step)")
+  printf '%-6s %11s %11s %7s %7s %7s %7s %7s %7s %7s %7s\n' $res "$(calc "$(field mlups "$s")")" \
     "$(calc "$(field mlups_all_cells "$s")")" "$(calc "$(field sweeps_share "$s")")" \
     "$(calc "$(field boundaries_share "$s")")" "$(calc "$(field ghosts_share "$s")")" \
     "$(calc "$(field halo_wait_share "$s")")" "$(calc "$(field grains_share "$s")")" \
-    "$(calc "$(field bytes_per_cell "$s")")"
-  scenes="$scenes{\"scene\": \"q0.84-$res\", \"ranks\": 2, \"mlups_fluid\": $(field mlups "$s"), \"mlups_cells\": $(field mlups_all_cells "$s"), \"sweeps_share\": $(field sweeps_share "$s"), \"boundaries_share\": $(field boundaries_share "$s"), \"ghosts_share\": $(field ghosts_share "$s"), \"halo_wait_share\": $(field halo_wait_share "$s"), \"grains_share\": $(field grains_share "$s"), \"bytes_per_cell\": $(field bytes_per_cell "$s")},"
+    "$output" "$(calc "$(field checks_share "$s")")" "$(calc "$(field bytes_per_cell "$s")")"
+  scenes="$scenes{\"scene\": \"q0.84-$res\", \"ranks\": 2, \"mlups_fluid\": $(field mlups "$s"), \"mlups_cells\": $(field mlups_all_cells "$s"), \"sweeps_share\": $(field sweeps_share "$s"), \"boundaries_share\": $(field boundaries_share "$s"), \"ghosts_share\": $(field ghosts_share "$s"), \"halo_wait_share\": $(field halo_wait_share "$s"), \"grains_share\": $(field grains_share "$s"), \"output_share_at_cadence\": $output, \"snapshot_seconds\": $snap, \"checks_share\": $(field checks_share "$s"), \"bytes_per_cell\": $(field bytes_per_cell "$s")},"
 done
 
 echo "== snapshot write bandwidth (tests/bench/snapshots.sh)"
@@ -67,6 +93,7 @@ tests/bench/snapshots.sh || exit 1
 {
   printf '{\n  "bandwidth": [%s, %s],\n' "$(cat "$OUT/bw1.json")" "$(cat "$OUT/bw2.json")"
   printf '  "kernels": [%s],\n' "${kernels%,}"
+  printf '  "absent_features_share": %s,\n' "$absent"
   printf '  "paper_scenes": [%s],\n' "${scenes%,}"
   printf '  "snapshot_write": %s\n}\n' "$(cat "$OUT/snapshots.json")"
 } >"$json.tmp" && mv "$json.tmp" "$json"
