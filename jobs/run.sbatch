@@ -12,13 +12,16 @@
 # Without Slurm the same script runs plain mpirun (NP ranks, default 2; the
 # command from MPIRUN, e.g. "mpirun --allow-run-as-root" as root); a run
 # stopped by a signal is continued by running the script again.
-# Run it from the salto folder (or submit from there): it uses build/salto.
+# Run it from the salto folder (or submit from there): it uses build/salto, or
+# the binary SALTO names (SALTO=build/single/salto: float32 storage, about
+# twice as fast; the continuation inherits it).
 set -uo pipefail
 scene=${1:?usage: run.sbatch SCENE.ini OUTDIR [section.key=value ...]}
 dir=${2:?usage: run.sbatch SCENE.ini OUTDIR [section.key=value ...]}
 shift 2
 cd "${SLURM_SUBMIT_DIR:-.}" || exit 1
-[ -x build/salto ] || { echo "run.sbatch: no build/salto here: run 'make' in the salto folder" >&2; exit 2; }
+SALTO=${SALTO:-build/salto}
+[ -x "$SALTO" ] || { echo "run.sbatch: no $SALTO here: run 'make' in the salto folder" >&2; exit 2; }
 
 if [ -f "$dir/checkpoint.h5" ]; then
   args=(--restart "$dir" "$@")
@@ -33,7 +36,7 @@ else
 fi
 
 # The batch shell gets the signal: pass it on to salto and wait for it.
-"${launch[@]}" build/salto "${args[@]}" &
+"${launch[@]}" "$SALTO" "${args[@]}" &
 child=$!
 trap 'kill -USR1 $child 2>/dev/null' USR1 TERM
 wait $child

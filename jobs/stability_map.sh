@@ -6,7 +6,9 @@
 # The stability map of salto's collision operators: for each operator, each
 # Smagorinsky constant and each Mach number, the smallest tau (the largest
 # grid Reynolds number U0 dx / nu) at which the 3D Taylor-Green vortex
-# (input/taylor_green_1600.ini) runs a set time without diverging.
+# (input/taylor_green_1600.ini) runs a set time without diverging; with
+# --case pipe, at which the coarse paper scene (the pipe, the bed, the profile
+# inlet, the outlet and a glass ball in the flow) runs a set number of steps.
 #
 #   jobs/stability_map.sh [options]                 plain mpirun, from anywhere
 #   sbatch [--ntasks=N] jobs/stability_map.sh ...   Slurm (submit from the salto
@@ -26,7 +28,10 @@
 #   --operators LIST   default bgk,trt,mrt,regularized
 #   --smagorinsky LIST Smagorinsky constants (default 0,0.17)
 #   --machs LIST       Mach numbers U0 / cs (default 0.05,0.1,0.2)
-#   --scene FILE       the Taylor-Green scene (default input/taylor_green_1600.ini)
+#   --case KIND        taylor_green (default) or pipe
+#   --scene FILE       the scene (default input/taylor_green_1600.ini; with
+#                      --case pipe input/paper/q0.84-d10.ini, the largest flow)
+#   --pipe-steps S     --case pipe: steps per run (default 1500; --quick 300)
 #   --set KEY=VALUE    one more scene override for every run (repeatable), e.g.
 #                      --set collision.magic=0.25
 #   --probe X          no bisection: one run per case at tau - 1/2 = X, the
@@ -77,7 +82,8 @@ fi
 
 out=output/stability_map cells='' times='' steps_fixed='' depth='' ranks=${SLURM_NTASKS:-2}
 operators=bgk,trt,mrt,regularized smags=0,0.17 machs=0.05,0.1,0.2
-scene=$root/input/taylor_green_1600.ini probe='' quick=0 strict=0 extra=()
+scene='' probe='' quick=0 strict=0 extra=() kind=taylor_green pipe_steps=''
+
 while [ $# -gt 0 ]; do
   opt=$1
   case $opt in
@@ -98,6 +104,8 @@ while [ $# -gt 0 ]; do
     --smagorinsky) smags=$val ;;
     --machs) machs=$val ;;
     --scene) scene=$val ;;
+    --case) kind=$val ;;
+    --pipe-steps) pipe_steps=$val ;;
     --probe) probe=$val ;;
     --set) [[ $val == *=* ]] || die "--set: '$val' is not KEY=VALUE"; extra+=("$val") ;;
     --quick) quick=1 ;;
@@ -107,10 +115,15 @@ while [ $# -gt 0 ]; do
   esac
 done
 if [ $quick = 1 ]; then
-  : "${cells:=16}" "${times:=6}" "${depth:=4}"
+  : "${cells:=16}" "${times:=6}" "${depth:=4}" "${pipe_steps:=300}"
 else
-  : "${cells:=32}" "${times:=20}" "${depth:=6}"
+  : "${cells:=32}" "${times:=20}" "${depth:=6}" "${pipe_steps:=1500}"
 fi
+case $kind in
+  taylor_green) : "${scene:=$root/input/taylor_green_1600.ini}" ;;
+  pipe) : "${scene:=$root/input/paper/q0.84-d10.ini}" ;;
+  *) die "--case: unknown case '$kind' (taylor_green or pipe)" ;;
+esac
 operators=${operators//,/ } smags=${smags//,/ } machs=${machs//,/ }
 
 is_int() { [[ $1 =~ ^[0-9]+$ ]] && [ "$1" -ge "$2" ]; }
@@ -119,6 +132,7 @@ is_int "$cells" 4 || die "--cells: '$cells' is not an integer >= 4"
 is_int "$depth" 1 || die "--depth: '$depth' is not an integer >= 1"
 is_int "$ranks" 1 || die "--ranks: '$ranks' is not an integer >= 1"
 [ -z "$steps_fixed" ] || is_int "$steps_fixed" 2 || die "--steps: '$steps_fixed' is not an integer >= 2"
+is_int "$pipe_steps" 2 || die "--pipe-steps: '$pipe_steps' is not an integer >= 2"
 in_range "$times" 0 1e6 || die "--times: '$times' is not a positive number"
 [ -z "$probe" ] || in_range "$probe" 1e-6 1e3 || die "--probe: '$probe' is not a tau - 1/2 above 1e-6"
 for op in $operators; do
@@ -156,9 +170,21 @@ mkdir -p "$out/runs"
 out=$(cd "$out" && pwd)
 LO=1e-5 HI=0.5 CHECK=50
 lref=$(awk -v n="$cells" 'BEGIN { printf "%.10g", n / (2 * atan2(0, -1)) }') # mm: L / (2 pi)
+if [ "$kind" = pipe ]; then # the scene's dx (m) and reference velocity (m/s), resolved
+  resolved=$(OMPI_MCA_ess_singleton_isolated=1 "$SALTO" --check "$scene" 2>&1) ||
+    die "the scene $scene does not check: $resolved"
+  pipe_dx=$(sed -n 's/^dx = \([-0-9.eE+]*\) m$/\1/p' <<<"$resolved" | head -1)
+  pipe_u=$(sed -n 's/^reference_velocity = \([-0-9.eE+]*\) m\/s$/\1/p' <<<"$resolved" | head -1)
+  [ -n "$pipe_dx" ] && [ -n "$pipe_u" ] || die "the scene $scene gives no grid.dx or flow.reference_velocity"
+  cells_label=$(sed -n 's/^cells_[xyz] = \([0-9]*\)$/\1/p' <<<"$resolved" | paste -sd x)
+else
+  cells_label=$cells
+fi
 
 steps_for() { # MACH: the run length in steps
-  if [ -n "$steps_fixed" ]; then
+  if [ "$kind" = pipe ]; then
+    echo $((pipe_steps + pipe_steps % 2))
+  elif [ -n "$steps_fixed" ]; then
     echo $((steps_fixed + steps_fixed % 2))
   else
     awk -v t="$times" -v n="$cells" -v m="$1" \
@@ -173,13 +199,27 @@ run_case() {
   local op=$1 c=$2 ma=$3 x=$4 u0 nu dir rc=0 t0=$SECONDS status ran ke vmax
   nrun=$((nrun + 1))
   dir=$out/runs/$(printf '%04d' $nrun)-$op-C$c-Ma$ma-x$x
-  u0=$(awk -v m="$ma" 'BEGIN { printf "%.10g", m / sqrt(3) }')        # m/s, dx/dt = 1 m/s
-  nu=$(awk -v x="$x" 'BEGIN { printf "%.10g", x / 3 * 1e-3 }')        # m2/s, dx^2/dt = 1e-3 m2/s
-  "${launch[@]}" "$SALTO" "$scene" output.dir="$dir" \
-    grid.cells_x="$cells" grid.cells_y="$cells" grid.cells_z="$cells" "grid.dx=1 mm" "time.dt=1 ms" \
-    "time.duration=$steps ms" fluid.viscosity="$nu" initial.kind=taylor_green \
-    initial.amplitude="$u0" flow.reference_velocity="$u0" "flow.reference_length=$lref mm" \
-    collision.operator="$op" collision.smagorinsky="$c" diagnostics.reference=none \
+  local args
+  if [ "$kind" = pipe ]; then
+    # The scene's dx and reference velocity stay; the Mach number sets dt
+    # (U dt / dx = Ma cs) and tau the viscosity. The ball is in the flow from
+    # the start.
+    local dt
+    u0=$pipe_u
+    dt=$(awk -v m="$ma" -v u="$u0" -v dx="$pipe_dx" 'BEGIN { printf "%.10g", m / sqrt(3) * dx / u }')
+    nu=$(awk -v x="$x" -v dx="$pipe_dx" -v dt="$dt" 'BEGIN { printf "%.10g", x / 3 * dx * dx / dt }')
+    args=("time.dt=$dt s" "time.duration=$(awk -v s="$steps" -v dt="$dt" 'BEGIN { printf "%.10g", s * dt }') s"
+      fluid.viscosity="$nu" grains.release_time=0 output.snapshot_interval=0)
+  else
+    u0=$(awk -v m="$ma" 'BEGIN { printf "%.10g", m / sqrt(3) }')        # m/s, dx/dt = 1 m/s
+    nu=$(awk -v x="$x" 'BEGIN { printf "%.10g", x / 3 * 1e-3 }')        # m2/s, dx^2/dt = 1e-3 m2/s
+    args=(grid.cells_x="$cells" grid.cells_y="$cells" grid.cells_z="$cells" "grid.dx=1 mm"
+      "time.dt=1 ms" "time.duration=$steps ms" fluid.viscosity="$nu" initial.kind=taylor_green
+      initial.amplitude="$u0" flow.reference_velocity="$u0" "flow.reference_length=$lref mm"
+      diagnostics.reference=none)
+  fi
+  "${launch[@]}" "$SALTO" "$scene" output.dir="$dir" "${args[@]}" \
+    collision.operator="$op" collision.smagorinsky="$c" \
     diagnostics.check_interval=$CHECK run.progress_interval=1000000000 output.fields=false \
     flow.force_unstable=true \
     ${extra[@]+"${extra[@]}"} </dev/null >"$dir.log" 2>&1 || rc=$?
@@ -206,7 +246,12 @@ run_case() {
     "$op" "$c" "$ma" "$x" "$result" "$ran" "$steps" "${ke:-nan}" "$vmax"
 }
 
-echo "stability map: ${cells}^3 cells, $ranks ranks, $(if [ -n "$steps_fixed" ]; then echo "$steps_fixed steps"; else echo "$times L/U0"; fi)," \
+if [ "$kind" = pipe ]; then
+  what="$(basename "$scene"), $pipe_steps steps"
+else
+  what="Taylor-Green vortex, ${cells}^3 cells, $(if [ -n "$steps_fixed" ]; then echo "$steps_fixed steps"; else echo "$times L/U0"; fi)"
+fi
+echo "stability map: $what, $ranks ranks," \
   "$(if [ -n "$probe" ]; then echo "probe at tau - 1/2 = $probe"; else echo "depth $depth"; fi)$(
   [ $strict = 0 ] || echo ", strict")${extra[*]+, ${extra[*]}}; launcher: ${launch[*]}"
 echo "operator,smagorinsky,mach,tau_minus_half,result,steps_run,steps,seconds,kinetic_energy_ratio,max_speed_over_u0" >"$out/runs.csv"
@@ -219,7 +264,7 @@ if [ -n "$probe" ]; then
       for ma in $machs; do
         steps=$(steps_for "$ma")
         run_case "$op" "$c" "$ma" "$probe"
-        echo "$op,$c,$ma,$(awk -v x="$probe" 'BEGIN { printf "%.12g", 0.5 + x }'),$result,$steps,$cells" >>"$out/probe.csv"
+        echo "$op,$c,$ma,$(awk -v x="$probe" 'BEGIN { printf "%.12g", 0.5 + x }'),$result,$steps,$cells_label" >>"$out/probe.csv"
       done
     done
   done
@@ -257,14 +302,14 @@ for op in $operators; do
       else
         tau_min=nan re=nan
       fi
-      echo "$op,$c,$ma,$tau_min,$re,$steps,$cells" >>"$csv"
+      echo "$op,$c,$ma,$tau_min,$re,$steps,$cells_label" >>"$csv"
       rows+=("$op $c $ma $tau_min $hi $lo $re $steps $floor $hi_seen")
     done
   done
 done
 
 echo
-echo "Stability map: Taylor-Green vortex, ${cells}^3 cells, $ranks ranks; smallest stable tau" \
+echo "Stability map: $what, $ranks ranks; smallest stable tau" \
   "(bisection depth $depth on log(tau - 1/2) in [$LO, $HI])"
 printf '%-11s %5s %5s %14s %11s %11s %10s %6s\n' operator C Mach tau_min "tau-1/2" "unstable at" "U0dx/nu" steps
 for r in "${rows[@]}"; do

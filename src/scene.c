@@ -256,6 +256,10 @@ static int parse_real(const char *where, const char *full, const scene_key_t *k,
                       const char *v, value_t *out) {
   char *end = NULL;
   double r = strtod(v, &end), factor = 1;
+  if (end != v && *end && !isspace((unsigned char)*end) && k->unit[0] &&
+      unit_factor(k->unit, end) != 0)
+    return err_set(SALTO_ERR_INPUT, "%s: %s: '%s' is not a number: a unit goes after a space, "
+                   "'%.*s %s'", where, full, v, (int)(end - v), v, end);
   if (end == v || (*end && !isspace((unsigned char)*end)))
     return err_set(SALTO_ERR_INPUT, "%s: %s: '%s' is not a number", where, full, v);
   if (*end)

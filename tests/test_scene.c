@@ -141,7 +141,7 @@ static void test_int_range(void **state) {
 static void test_real_not_number(void **state) {
   (void)state;
   assert_parse_error("[grid]\ncells_x = 1\nspacing = abc\n", "t.ini:3: grid.spacing: 'abc' is not a number");
-  assert_parse_error("[grid]\ncells_x = 1\nspacing = 1.5mm\n", "t.ini:3: grid.spacing: '1.5mm' is not a number");
+  assert_parse_error("[grid]\ncells_x = 1\nspacing = 1.5mm\n", "t.ini:3: grid.spacing: '1.5mm' is not a number: a unit goes after a space, '1.5 mm'");
   assert_parse_error("[grid]\ncells_x = 1\nspacing = inf\n", "t.ini:3: grid.spacing: 'inf' is not a number");
   assert_parse_error("[grid]\ncells_x = 1\nspacing = nan\n", "t.ini:3: grid.spacing: 'nan' is not a number");
   assert_parse_error("[grid]\ncells_x = 1\nspacing = 1e999\n", "t.ini:3: grid.spacing: '1e999' is not a number");
