@@ -31,6 +31,27 @@ __attribute__((always_inline)) static inline void CT_FN(collide_moments)(const C
 
 #define CT_SQRT2 K(1.4142135623730951)
 
+/* What every operator derives from the density deviation and the momentum:
+ * rho, Guo's force density F = rho g and velocity u = (j + F/2) / rho, u.u
+ * and u.F. */
+typedef struct {
+  CT rho, F[3], u[3], usq, uF;
+} CT_FN(collide_flow_t);
+
+__attribute__((always_inline)) static inline CT_FN(collide_flow_t)
+    CT_FN(collide_flow)(CT drho, const CT j[3], const collide_params_t *p) {
+  CT_FN(collide_flow_t) m;
+  m.rho = 1.0f + drho;
+  const CT inv_rho = 1.0f / m.rho;
+  for (int a = 0; a < 3; ++a) {
+    m.F[a] = m.rho * K(p->g[a]);
+    m.u[a] = (j[a] + 0.5f * m.F[a]) * inv_rho;
+  }
+  m.usq = m.u[0] * m.u[0] + m.u[1] * m.u[1] + m.u[2] * m.u[2];
+  m.uF = m.u[0] * m.F[0] + m.u[1] * m.F[1] + m.u[2] * m.F[2];
+  return m;
+}
+
 /* ---- Smagorinsky ---- */
 
 /* The Smagorinsky rate from the norm |pi_neq| = sqrt(pi_neq : pi_neq) of the
@@ -71,13 +92,8 @@ __attribute__((always_inline)) static inline void CT_FN(collide_bgk)(CT f[LB_Q],
                                                               const collide_params_t *p, int les) {
   CT drho, j[3];
   CT_FN(collide_moments)(f, &drho, j);
-  const CT rho = 1.0f + drho;
-  const CT F[3] = {rho * K(p->g[0]), rho * K(p->g[1]), rho * K(p->g[2])};
-  const CT inv_rho = 1.0f / rho;
-  const CT u[3] = {(j[0] + 0.5f * F[0]) * inv_rho, (j[1] + 0.5f * F[1]) * inv_rho,
-                       (j[2] + 0.5f * F[2]) * inv_rho};
-  const CT usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-  const CT uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p);
+  const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq, uF = m.uF;
   const CT omega = les ? CT_FN(collide_les_omega)(f, drho, rho, u, p->omega, p->smagorinsky) : p->omega;
   const CT src = 1.0f - 0.5f * omega;
 #define COLLIDE_BGK_DIR(i)                                                          \
@@ -119,13 +135,8 @@ __attribute__((always_inline)) static inline void CT_FN(collide_trt)(CT f[LB_Q],
                                                               const collide_params_t *p, int les) {
   CT drho, j[3];
   CT_FN(collide_moments)(f, &drho, j);
-  const CT rho = 1.0f + drho;
-  const CT F[3] = {rho * K(p->g[0]), rho * K(p->g[1]), rho * K(p->g[2])};
-  const CT inv_rho = 1.0f / rho;
-  const CT u[3] = {(j[0] + 0.5f * F[0]) * inv_rho, (j[1] + 0.5f * F[1]) * inv_rho,
-                       (j[2] + 0.5f * F[2]) * inv_rho};
-  const CT usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-  const CT uF = u[0] * F[0] + u[1] * F[1] + u[2] * F[2];
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p);
+  const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq, uF = m.uF;
   /* Non-equilibrium halves of each pair; the rest population is its own
    * opposite, symmetric only. */
   const CT np0 = f[0] - K(lb_w[0]) * (drho - rho * 1.5f * usq);
@@ -220,7 +231,7 @@ __attribute__((always_inline)) static inline void CT_FN(collide_mrt_with_rates)(
 
   /* The stored moments are those of f - w: the rest state's density 1, energy
    * -11 and epsilon 3 are taken off, its other moments are zero. */
-  const CT drho = f0 + axes + diag, rho = 1.0f + drho;
+  const CT drho = f0 + axes + diag;
   const CT jx = dX + ddx, jy = dY + ddy, jz = dZ + ddz;
   const CT e = -30.0f * f0 - 11.0f * axes + 8.0f * diag;
   const CT eps = 12.0f * f0 - 4.0f * axes + diag;
@@ -232,10 +243,8 @@ __attribute__((always_inline)) static inline void CT_FN(collide_mrt_with_rates)(
   const CT pxy = sA - sB, pxz = sC - sD, pyz = sE - sG;
   const CT mx = dA + dB - dC - dD, my = -dA + dB + dE + dG, mz = dC - dD - dE + dG;
 
-  const CT F[3] = {rho * K(p->g[0]), rho * K(p->g[1]), rho * K(p->g[2])};
-  const CT inv_rho = 1.0f / rho;
-  const CT u[3] = {(jx + 0.5f * F[0]) * inv_rho, (jy + 0.5f * F[1]) * inv_rho,
-                       (jz + 0.5f * F[2]) * inv_rho};
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, (const CT[3]){jx, jy, jz}, p);
+  const CT rho = m.rho, *F = m.F, *u = m.u;
   const CT ru[3] = {rho * u[0], rho * u[1], rho * u[2]};
   const CT Txx = ru[0] * u[0], Tyy = ru[1] * u[1], Tzz = ru[2] * u[2];
   const CT Txy = ru[0] * u[1], Tyz = ru[1] * u[2], Txz = ru[0] * u[2];
@@ -360,12 +369,8 @@ __attribute__((always_inline)) static inline void CT_FN(collide_regularized)(CT 
   LB_FOR_EACH(COLLIDE_REG_MOMENTS)
 #undef COLLIDE_REG_MOMENTS
   /* Stored moments of f - w: the rest state's Pi is cs^2 I. */
-  const CT rho = 1.0f + drho;
-  const CT F[3] = {rho * K(p->g[0]), rho * K(p->g[1]), rho * K(p->g[2])};
-  const CT inv_rho = 1.0f / rho;
-  const CT u[3] = {(jx + 0.5f * F[0]) * inv_rho, (jy + 0.5f * F[1]) * inv_rho,
-                       (jz + 0.5f * F[2]) * inv_rho};
-  const CT usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, (const CT[3]){jx, jy, jz}, p);
+  const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq;
   const CT UFxx = 2.0f * u[0] * F[0], UFyy = 2.0f * u[1] * F[1], UFzz = 2.0f * u[2] * F[2];
   const CT Xxy = u[0] * F[1] + u[1] * F[0], Xyz = u[1] * F[2] + u[2] * F[1],
                Xxz = u[0] * F[2] + u[2] * F[0];

@@ -31,7 +31,10 @@
 #   --case KIND        taylor_green (default) or pipe
 #   --scene FILE       the scene (default input/taylor_green_1600.ini; with
 #                      --case pipe input/paper/q0.84-d10.ini, the largest flow)
-#   --pipe-steps S     --case pipe: steps per run (default 1500; --quick 300)
+#   --pipe-time T      --case pipe: simulated seconds per run (default 0.06: the
+#                      inlet's 0.02 s ramp, then the flow across 60 mm of the
+#                      pipe at 1 m/s; --quick 0.03); the steps follow per Mach
+#                      number from the time step
 #   --set KEY=VALUE    one more scene override for every run (repeatable), e.g.
 #                      --set collision.magic=0.25
 #   --probe X          no bisection: one run per case at tau - 1/2 = X, the
@@ -82,7 +85,7 @@ fi
 
 out=output/stability_map cells='' times='' steps_fixed='' depth='' ranks=${SLURM_NTASKS:-2}
 operators=bgk,trt,mrt,regularized smags=0,0.17 machs=0.05,0.1,0.2
-scene='' probe='' quick=0 strict=0 extra=() kind=taylor_green pipe_steps=''
+scene='' probe='' quick=0 strict=0 extra=() kind=taylor_green pipe_time=''
 
 while [ $# -gt 0 ]; do
   opt=$1
@@ -105,7 +108,7 @@ while [ $# -gt 0 ]; do
     --machs) machs=$val ;;
     --scene) scene=$val ;;
     --case) kind=$val ;;
-    --pipe-steps) pipe_steps=$val ;;
+    --pipe-time) pipe_time=$val ;;
     --probe) probe=$val ;;
     --set) [[ $val == *=* ]] || die "--set: '$val' is not KEY=VALUE"; extra+=("$val") ;;
     --quick) quick=1 ;;
@@ -115,9 +118,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 if [ $quick = 1 ]; then
-  : "${cells:=16}" "${times:=6}" "${depth:=4}" "${pipe_steps:=300}"
+  : "${cells:=16}" "${times:=6}" "${depth:=4}" "${pipe_time:=0.03}"
 else
-  : "${cells:=32}" "${times:=20}" "${depth:=6}" "${pipe_steps:=1500}"
+  : "${cells:=32}" "${times:=20}" "${depth:=6}" "${pipe_time:=0.06}"
 fi
 case $kind in
   taylor_green) : "${scene:=$root/input/taylor_green_1600.ini}" ;;
@@ -132,7 +135,7 @@ is_int "$cells" 4 || die "--cells: '$cells' is not an integer >= 4"
 is_int "$depth" 1 || die "--depth: '$depth' is not an integer >= 1"
 is_int "$ranks" 1 || die "--ranks: '$ranks' is not an integer >= 1"
 [ -z "$steps_fixed" ] || is_int "$steps_fixed" 2 || die "--steps: '$steps_fixed' is not an integer >= 2"
-is_int "$pipe_steps" 2 || die "--pipe-steps: '$pipe_steps' is not an integer >= 2"
+in_range "$pipe_time" 0 1e3 || die "--pipe-time: '$pipe_time' is not a positive number"
 in_range "$times" 0 1e6 || die "--times: '$times' is not a positive number"
 [ -z "$probe" ] || in_range "$probe" 1e-6 1e3 || die "--probe: '$probe' is not a tau - 1/2 above 1e-6"
 for op in $operators; do
@@ -182,8 +185,9 @@ else
 fi
 
 steps_for() { # MACH: the run length in steps
-  if [ "$kind" = pipe ]; then
-    echo $((pipe_steps + pipe_steps % 2))
+  if [ "$kind" = pipe ]; then # U dt / dx = Ma cs
+    awk -v t="$pipe_time" -v m="$1" -v u="$pipe_u" -v dx="$pipe_dx" \
+      'BEGIN { s = t * u / (m / sqrt(3) * dx); s = int(s) + (s > int(s) + 1e-9); print s + s % 2 }'
   elif [ -n "$steps_fixed" ]; then
     echo $((steps_fixed + steps_fixed % 2))
   else
@@ -208,7 +212,7 @@ run_case() {
     u0=$pipe_u
     dt=$(awk -v m="$ma" -v u="$u0" -v dx="$pipe_dx" 'BEGIN { printf "%.10g", m / sqrt(3) * dx / u }')
     nu=$(awk -v x="$x" -v dx="$pipe_dx" -v dt="$dt" 'BEGIN { printf "%.10g", x / 3 * dx * dx / dt }')
-    args=("time.dt=$dt s" "time.duration=$(awk -v s="$steps" -v dt="$dt" 'BEGIN { printf "%.10g", s * dt }') s"
+    args=("time.dt=$dt s" "time.duration=$(awk -v s="$steps" -v dt="$dt" 'BEGIN { printf "%.10g", (s - 0.5) * dt }') s"
       fluid.viscosity="$nu" grains.release_time=0 output.snapshot_interval=0)
   else
     u0=$(awk -v m="$ma" 'BEGIN { printf "%.10g", m / sqrt(3) }')        # m/s, dx/dt = 1 m/s
@@ -247,7 +251,7 @@ run_case() {
 }
 
 if [ "$kind" = pipe ]; then
-  what="$(basename "$scene"), $pipe_steps steps"
+  what="$(basename "$scene"), $pipe_time s"
 else
   what="Taylor-Green vortex, ${cells}^3 cells, $(if [ -n "$steps_fixed" ]; then echo "$steps_fixed steps"; else echo "$times L/U0"; fi)"
 fi
