@@ -1,0 +1,69 @@
+#!/usr/bin/env python3
+"""The README's speed tables from make bench's build/bench.json, so that the
+figures in the README are the measured ones, not copies typed by hand.
+
+    build/venv/bin/python postprocess/bench_table.py [build/bench.json]
+"""
+import json
+import sys
+
+
+def kernel_table(bench):
+    """Markdown: every operator and precision, 1 and 2 ranks, against the roofline."""
+    rows = {}
+    for k in bench["kernels"]:
+        rows.setdefault((k["operator"], k["storage"]), {})[k["ranks"]] = k
+    lines = ["| operator | storage | 1 rank MLUPS | of roofline | 2 ranks MLUPS | of roofline |",
+             "|----------|---------|--------------|-------------|---------------|-------------|"]
+    for (op, storage), by_ranks in rows.items():
+        one, two = by_ranks[1], by_ranks[2]
+        name = {"double": "float64", "single": "float32"}[storage]
+        lines.append(f"| {op} | {name} | {one['sweep_mlups']:.1f} | {one['fraction']:.2f} | "
+                     f"{two['sweep_mlups']:.1f} | {two['fraction']:.2f} |")
+    return "\n".join(lines)
+
+
+def speedup_table(bench):
+    """Markdown: float32 over float64 sweep MLUPS per operator and ranks."""
+    mlups = {(k["operator"], k["storage"], k["ranks"]): k["sweep_mlups"] for k in bench["kernels"]}
+    ops = list(dict.fromkeys(k["operator"] for k in bench["kernels"]))
+    lines = ["| operator | 1 rank | 2 ranks |", "|----------|--------|---------|"]
+    for op in ops:
+        r = [mlups[(op, "single", n)] / mlups[(op, "double", n)] for n in (1, 2)]
+        lines.append(f"| {op} | {r[0]:.2f} | {r[1]:.2f} |")
+    return "\n".join(lines)
+
+
+def scene_table(bench):
+    """Markdown: a whole step of the paper scenes and where its time goes."""
+    lines = ["| scene | MLUPS (fluid cells) | MLUPS (all cells) | sweeps | boundaries | halo wait "
+             "| grains | output | checks | bytes/cell |",
+             "|-------|------|------|------|------|------|------|------|------|------|"]
+    for s in bench["paper_scenes"]:
+        lines.append(f"| {s['scene']} | {s['mlups_fluid']:.1f} | {s['mlups_cells']:.1f} | "
+                     f"{s['sweeps_share']:.3f} | {s['boundaries_share']:.3f} | "
+                     f"{s['halo_wait_share']:.3f} | {s['grains_share']:.3f} | "
+                     f"{s['output_share_at_cadence']:.3f} | {s['checks_share']:.3f} | "
+                     f"{s['bytes_per_cell']:.0f} |")
+    return "\n".join(lines)
+
+
+def bandwidth_line(bench):
+    """One sentence: the roofline's bandwidth on 1 and 2 ranks."""
+    bw = {b["ranks"]: b["update19"] for b in bench["bandwidth"]}
+    return (f"19-stream in-place update: {bw[1]:.1f} GB/s on 1 rank, {bw[2]:.1f} GB/s on 2; "
+            f"features a scene lacks cost it {bench['absent_features_share']:.1e} of its step")
+
+
+def main(argv):
+    path = argv[1] if len(argv) > 1 else "build/bench.json"
+    with open(path) as f:
+        bench = json.load(f)
+    print(bandwidth_line(bench), end="\n\n")
+    print(kernel_table(bench), end="\n\n")
+    print(speedup_table(bench), end="\n\n")
+    print(scene_table(bench))
+
+
+if __name__ == "__main__":
+    main(sys.argv)
