@@ -54,6 +54,7 @@ typedef struct {
   double grid_reynolds;       /* U dx / nu of the reference velocity */
   double stability_limit;     /* the measured map's largest stable grid_reynolds; NaN: none */
   double stability_map_c;     /* the map's Smagorinsky constant it applies */
+  const char *stability_case; /* the map's case that set the limit (static text) */
   int stability_map_missing;  /* the default map was not found: not checked */
   sim_reference_t reference;
   char output_dir[4096];

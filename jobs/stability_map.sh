@@ -67,7 +67,8 @@
 # or a speed above cs); anything else stops the script with the run's log.
 #
 # Outputs in DIR: stability_map.csv (operator,smagorinsky,mach,tau_min,
-# grid_reynolds_max,steps,cells), runs.csv (every run: operator,smagorinsky,
+# grid_reynolds_max,steps,cells,case: cells per side for taylor_green, the
+# scene's cells for pipe; the guard reads the first five and the case), runs.csv (every run: operator,smagorinsky,
 # mach,tau_minus_half,result,steps_run,steps,seconds,kinetic_energy_ratio,
 # max_speed_over_u0: the last two say whether a "stable" run is also a sane
 # one: the energy of a decaying vortex cannot grow), runs/ (each run's log,
@@ -179,7 +180,7 @@ if [ "$kind" = pipe ]; then # the scene's dx (m) and reference velocity (m/s), r
   pipe_dx=$(sed -n 's/^dx = \([-0-9.eE+]*\) m$/\1/p' <<<"$resolved" | head -1)
   pipe_u=$(sed -n 's/^reference_velocity = \([-0-9.eE+]*\) m\/s$/\1/p' <<<"$resolved" | head -1)
   [ -n "$pipe_dx" ] && [ -n "$pipe_u" ] || die "the scene $scene gives no grid.dx or flow.reference_velocity"
-  cells_label=$(sed -n 's/^cells_[xyz] = \([0-9]*\)$/\1/p' <<<"$resolved" | paste -sd x)
+  cells_label=$(sed -n 's/^cells_[xyz] = \([0-9]*\)$/\1/p' <<<"$resolved" | awk '{ n = n ? n * $1 : $1 } END { print n }')
 else
   cells_label=$cells
 fi
@@ -277,7 +278,7 @@ if [ -n "$probe" ]; then
 fi
 
 csv=$out/stability_map.csv
-echo "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells" >"$csv"
+echo "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" >"$csv"
 rows=()
 for op in $operators; do
   for c in $smags; do
@@ -306,7 +307,7 @@ for op in $operators; do
       else
         tau_min=nan re=nan
       fi
-      echo "$op,$c,$ma,$tau_min,$re,$steps,$cells_label" >>"$csv"
+      echo "$op,$c,$ma,$tau_min,$re,$steps,$cells_label,$kind" >>"$csv"
       rows+=("$op $c $ma $tau_min $hi $lo $re $steps $floor $hi_seen")
     done
   done

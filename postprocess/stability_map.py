@@ -2,7 +2,8 @@
 """Plot the stability map that jobs/stability_map.sh measures.
 
 Reads its stability_map.csv (operator,smagorinsky,mach,tau_min,
-grid_reynolds_max,steps,cells) and draws tau_min - 1/2, the smallest stable
+grid_reynolds_max,steps,cells[,case]) and draws, for one case (--case:
+taylor_green, the default, or pipe), tau_min - 1/2, the smallest stable
 distance of tau from 1/2, on a log scale against the Mach number: one colour
 per collision operator, solid without the subgrid model and dashed with it.
 Filled markers: no subgrid model; open: with it. A point at the bisection's
@@ -30,8 +31,9 @@ COLOURS = {"bgk": "tab:blue", "trt": "tab:orange", "mrt": "tab:green", "regulari
 FLOOR, TOP = 1e-5, 0.5
 
 
-def read_map(path):
-    """The rows of the CSV as dicts with numbers; exits on a malformed file."""
+def read_map(path, case="taylor_green"):
+    """The rows of one case of the CSV as dicts with numbers (a CSV without a
+    case column is Taylor-Green); exits on a malformed file."""
     need = ["operator", "smagorinsky", "mach", "tau_min", "grid_reynolds_max", "steps", "cells"]
     try:
         with open(path, newline="") as f:
@@ -41,6 +43,8 @@ def read_map(path):
                 sys.exit(f"stability_map.py: {path}: no column {', '.join(missing)}")
             rows = []
             for r in reader:
+                if (r.get("case") or "taylor_green") != case:
+                    continue
                 rows.append({"operator": r["operator"], "smagorinsky": float(r["smagorinsky"]),
                              "mach": float(r["mach"]), "tau_min": float(r["tau_min"]),
                              "steps": int(r["steps"]), "cells": int(r["cells"])})
@@ -49,11 +53,11 @@ def read_map(path):
     except ValueError as e:
         sys.exit(f"stability_map.py: {path}: {e}")
     if not rows:
-        sys.exit(f"stability_map.py: {path}: no rows")
+        sys.exit(f"stability_map.py: {path}: no rows of the case {case}")
     return rows
 
 
-def plot(rows, out, title, band):
+def plot(rows, out, title, band, case):
     from matplotlib.lines import Line2D
 
     fig, ax = plt.subplots(figsize=(8.4, 4.6), dpi=100)
@@ -111,10 +115,14 @@ def plot(rows, out, title, band):
     ax.set_xlabel("Mach number Ma = U0 / cs")
     ax.set_ylabel("smallest stable tau - 1/2")
     ax.grid(True, which="major", alpha=0.3)
-    cells = sorted({r["cells"] for r in rows})
-    times = sorted({round(r["steps"] * r["mach"] / (r["cells"] * np.sqrt(3))) for r in rows})
-    ax.set_title(title or f"Taylor-Green vortex, {'/'.join(map(str, cells))}^3 cells, "
-                 f"{'/'.join(map(str, times))} L/U0: stable above the curves", fontsize=10)
+    if case == "pipe":
+        default = "the coarse paper pipe with a grain: stable above the curves"
+    else:
+        cells = sorted({r["cells"] for r in rows})
+        times = sorted({round(r["steps"] * r["mach"] / (r["cells"] * np.sqrt(3))) for r in rows})
+        default = (f"Taylor-Green vortex, {'/'.join(map(str, cells))}^3 cells, "
+                   f"{'/'.join(map(str, times))} L/U0: stable above the curves")
+    ax.set_title(title or default, fontsize=10)
     ax.legend(handles=handles, fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5),
               frameon=False)
     fig.tight_layout()
@@ -128,12 +136,14 @@ def main():
     ap.add_argument("-o", "--output", type=pathlib.Path,
                     help="PNG to write (default: stability_map.png next to the CSV)")
     ap.add_argument("--title", help="figure title (default: the box size)")
+    ap.add_argument("--case", default="taylor_green", choices=["taylor_green", "pipe"],
+                    help="which case of the map to draw (default taylor_green)")
     ap.add_argument("--no-band", dest="band", action="store_false",
                     help="leave out the shaded range of the paper's scenes")
     args = ap.parse_args()
-    rows = read_map(args.csv)
+    rows = read_map(args.csv, args.case)
     out = args.output or args.csv.with_name("stability_map.png")
-    plot(rows, out, args.title, args.band)
+    plot(rows, out, args.title, args.band, args.case)
     print(f"stability_map.py: {len(rows)} cases -> {out}")
 
 

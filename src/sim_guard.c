@@ -2,13 +2,15 @@
  * before anything runs.
  *
  * The map (input/stability_map.csv, made by jobs/stability_map.sh: see
- * input/stability.md) gives, per collision operator, Smagorinsky constant and
- * Mach number, the largest grid Reynolds number U dx / nu at which the 3D
- * Taylor-Green vortex at Re 1600 stayed stable. A scene is held to the row of
- * its operator with the largest measured constant not above its own (a
- * subgrid model only stabilises, so that limit is safe), interpolated in
- * Mach and held constant beyond the measured Mach numbers (the limit in grid
- * Reynolds number hardly moves with Mach in the map). */
+ * input/stability.md) gives, per case, collision operator, Smagorinsky
+ * constant and Mach number, the largest grid Reynolds number U dx / nu that
+ * stayed stable. The cases: taylor_green (the 3D vortex at Re 1600; it holds
+ * for every scene) and pipe (the coarse paper scene with its grain; it holds
+ * for scenes with a pipe). In each case a scene is held to the rows of its
+ * operator with the largest measured constant not above its own (a subgrid
+ * model only stabilises, so that limit is safe), interpolated in Mach and
+ * held constant beyond the measured Mach numbers; its limit is the lowest of
+ * the cases that hold for it. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -20,9 +22,37 @@
 
 enum { MAP_MAX_ROWS = 256 };
 
+typedef enum { CASE_TAYLOR_GREEN, CASE_PIPE, NCASES } map_case_t;
+static const char *const case_names[NCASES] = {"taylor_green", "pipe"};
+static const char *const case_titles[NCASES] = {"Taylor-Green at Re 1600",
+                                                "the coarse paper pipe with a grain"};
+
 typedef struct {
+  map_case_t kind;
   double c, mach, reynolds;
 } map_row_t;
+
+/* The case named by the CSV's eighth column, from the text after the fifth
+ * (",steps,cells,case"); a map without it is Taylor-Green. */
+static int parse_case(const char *rest, map_case_t *kind) {
+  int commas = 0;
+  while (*rest && commas < 3)
+    if (*rest++ == ',')
+      ++commas;
+  char name[32] = "";
+  if (commas == 3 && sscanf(rest, "%31[^,\r\n]", name) != 1)
+    name[0] = '\0';
+  if (!name[0]) {
+    *kind = CASE_TAYLOR_GREEN;
+    return 1;
+  }
+  for (int k = 0; k < NCASES; ++k)
+    if (strcmp(name, case_names[k]) == 0) {
+      *kind = (map_case_t)k;
+      return 1;
+    }
+  return 0;
+}
 
 /* The rows of operator op; *n of them. Messages name the file and line. A
  * missing map is an error where the scene names it; the default one may be
@@ -45,13 +75,18 @@ static int read_map(const scene_t *s, const char *path, const char *op, map_row_
       continue;
     char name[64];
     double c, mach, tau, re;
-    if (sscanf(line, "%63[^,],%lf,%lf,%lf,%lf", name, &c, &mach, &tau, &re) != 5)
+    int used = 0;
+    map_case_t kind = CASE_TAYLOR_GREEN;
+    if (sscanf(line, "%63[^,],%lf,%lf,%lf,%lf%n", name, &c, &mach, &tau, &re, &used) != 5)
       rc = err_set(SALTO_ERR_INPUT, "%s:%d: expected operator,smagorinsky,mach,tau_min,"
                    "grid_reynolds_max,...", path, lineno);
+    else if (!parse_case(line + used, &kind))
+      rc = err_set(SALTO_ERR_INPUT, "%s:%d: the case (column 8) is not taylor_green or pipe",
+                   path, lineno);
     else if (strcmp(name, op) == 0 && isfinite(re) && *n == MAP_MAX_ROWS)
       rc = err_set(SALTO_ERR_INPUT, "%s:%d: more than %d rows for %s", path, lineno, MAP_MAX_ROWS, op);
     else if (strcmp(name, op) == 0 && isfinite(re))
-      rows[(*n)++] = (map_row_t){.c = c, .mach = mach, .reynolds = re};
+      rows[(*n)++] = (map_row_t){.kind = kind, .c = c, .mach = mach, .reynolds = re};
   }
   fclose(in);
   return rc;
@@ -62,12 +97,13 @@ static int by_mach(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
-/* The limit at mach among the rows of constant c (sorted by Mach). */
-static double limit_at(const map_row_t *rows, int n, double c, double mach) {
+/* The limit at mach among the rows of case kind and constant c (sorted by
+ * Mach); there is at least one. */
+static double limit_at(const map_row_t *rows, int n, map_case_t kind, double c, double mach) {
   map_row_t pick[MAP_MAX_ROWS];
   int m = 0;
   for (int k = 0; k < n; ++k)
-    if (rows[k].c == c)
+    if (rows[k].kind == kind && rows[k].c == c)
       pick[m++] = rows[k];
   qsort(pick, (size_t)m, sizeof *pick, by_mach);
   if (mach <= pick[0].mach)
@@ -92,23 +128,34 @@ int sim_check_stability(const scene_t *s, sim_options_t *o) {
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the stability map");
   int n = 0;
   int rc = read_map(s, path, names[o->collide_kind], rows, &n, &o->stability_map_missing);
-  double c = -1.0; /* the largest measured constant not above the scene's */
-  for (int k = 0; k < n && !rc; ++k)
-    if (rows[k].c <= o->smagorinsky * (1.0 + 1e-12) && rows[k].c > c)
-      c = rows[k].c;
-  if (!rc && c >= 0.0) {
-    o->stability_limit = limit_at(rows, n, c, o->units.mach);
-    o->stability_map_c = c;
+  map_case_t which = CASE_TAYLOR_GREEN;
+  for (int kind = 0; kind < NCASES && !rc; ++kind) {
+    if (kind == CASE_PIPE && o->pipe_diameter <= 0)
+      continue;
+    double c = -1.0; /* the largest measured constant not above the scene's */
+    for (int k = 0; k < n; ++k)
+      if (rows[k].kind == (map_case_t)kind && rows[k].c <= o->smagorinsky * (1.0 + 1e-12) &&
+          rows[k].c > c)
+        c = rows[k].c;
+    if (c < 0.0)
+      continue;
+    const double limit = limit_at(rows, n, (map_case_t)kind, c, o->units.mach);
+    if (!(limit >= o->stability_limit)) { /* the first, or a lower one */
+      o->stability_limit = limit;
+      o->stability_map_c = c;
+      which = (map_case_t)kind;
+    }
   }
+  o->stability_case = case_titles[which];
   free(rows);
   if (rc || !(o->grid_reynolds > o->stability_limit) || scene_bool(s, "flow.force_unstable"))
     return rc;
   return scene_error(s, "time.dt",
                      "the grid Reynolds number U dx / nu = %.4g (tau - 1/2 = %.3g, Mach %.3g) is "
                      "above %.4g, the largest measured stable for %s with Smagorinsky C = %g (%s: "
-                     "Taylor-Green at Re 1600); raise tau (dt, dx or the viscosity), use the "
+                     "%s); raise tau (dt, dx or the viscosity), use the "
                      "subgrid model (collision.smagorinsky) or another operator, or set "
                      "flow.force_unstable = true",
                      o->grid_reynolds, o->units.tau - 0.5, o->units.mach, o->stability_limit,
-                     names[o->collide_kind], c, path);
+                     names[o->collide_kind], o->stability_map_c, path, o->stability_case);
 }

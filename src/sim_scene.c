@@ -631,8 +631,8 @@ void sim_options_print(const sim_options_t *o, MPI_Comm comm) {
     printf("stability   the default map input/stability_map.csv is not here: not checked\n");
   else if (isfinite(o->stability_limit))
     printf("stability   grid Reynolds number %.4g; the measured stable limit %.4g (Smagorinsky C = "
-           "%g in the map)%s\n", o->grid_reynolds, o->stability_limit, o->stability_map_c,
-           o->grid_reynolds > o->stability_limit ? ": ABOVE IT, forced" : "");
+           "%g in the map, %s)%s\n", o->grid_reynolds, o->stability_limit, o->stability_map_c,
+           o->stability_case, o->grid_reynolds > o->stability_limit ? ": ABOVE IT, forced" : "");
   printf("output      %s\n", o->output_dir);
   const snapshot_options_t *p = &o->snapshots;
   if (p->interval > 0)

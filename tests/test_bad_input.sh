@@ -71,6 +71,18 @@ expect snapshot_box_empty "command line: output\.snapshot_box_z_max: the box \[2
 # Outside the measured stability map: BGK at tau - 1/2 = 3e-4, grid Reynolds number 1000.
 expect stability_refused "$S/stability_refused\.ini:7: time\.dt: the grid Reynolds number U dx / nu = 1000 \(tau - 1/2 = 0\.0003, Mach 0\.173\) is above [0-9.]+, the largest measured stable for bgk with Smagorinsky C = 0 \(input/stability_map\.csv: Taylor-Green at Re 1600\); raise tau .*flow\.force_unstable = true" "$(good "$WORK/stability_refused-out")" "fluid.viscosity=1e-9 m2/s"
 expect stability_map_missing "command line: flow\.stability_map: cannot read $B/absent_map\.csv: No such file or directory \(none skips the check\)" "$(good "$WORK/stability_map_missing-out")" flow.stability_map=$B/absent_map.csv
+# A map's pipe rows hold only for scenes with a pipe, and then where they are the lower limit.
+printf '%s\n' "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" \
+  "bgk,0,0.1,0.5,1e9,100,32,taylor_green" "bgk,0,0.1,0.5,0.01,100,601526,pipe" >"$WORK/map_pipe.csv"
+expect stability_refused_pipe "$S/stability_refused_pipe\.ini:[0-9]+: time\.dt: the grid Reynolds number U dx / nu = [0-9.]+ \(tau - 1/2 = [0-9.]+, Mach [0-9.]+\) is above 0\.01, the largest measured stable for bgk with Smagorinsky C = 0 \($WORK/map_pipe\.csv: the coarse paper pipe with a grain\); raise tau .*" "$(cat tests/scenes/pipe_flux.ini)" collision.operator=bgk flow.stability_map="$WORK/map_pipe.csv" output.dir="$WORK/stability_refused_pipe-out"
+if $SALTO_MPIRUN --quiet -np 1 "$SALTO" --check "$WORK/stability_map_missing.ini" flow.stability_map="$WORK/map_pipe.csv" >/dev/null 2>&1; then
+  pass "a scene without a pipe is not held to the map's pipe rows"
+else
+  fail "a scene without a pipe was refused by the map's pipe rows"
+fi
+printf '%s\n' "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" \
+  "bgk,0,0.1,0.5,90,100,32,channel" >"$WORK/map_case.csv"
+expect stability_map_case "$WORK/map_case\.csv:2: the case \(column 8\) is not taylor_green or pipe" "$(good "$WORK/stability_map_case-out")" flow.stability_map=$WORK/map_case.csv
 
 # A file that cannot be read.
 $SALTO_MPIRUN --quiet -np 2 "$SALTO" "$WORK/absent.ini" >/dev/null 2>"$WORK/absent.stderr"

@@ -19,7 +19,7 @@ if ! $MAP --quick --operators bgk,trt --machs $MACH --out "$WORK/map" >"$WORK/ma
 fi
 csv=$WORK/map/stability_map.csv
 sed -n '/^Stability map/,$p' "$WORK/map.log"
-if [ "$(head -1 "$csv")" = "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells" ] &&
+if [ "$(head -1 "$csv")" = "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" ] &&
   [ "$(wc -l <"$csv")" = 5 ]; then
   pass "stability_map.csv has its header and 4 rows"
 else
