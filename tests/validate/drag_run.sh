@@ -10,7 +10,7 @@
 #   drag_run.sh OUT D W L STEPS RE [KEY=VALUE...]
 # D cells per diameter, box width and length in diameters, steps, Reynolds
 # number, then more scene overrides (e.g. grains.coupling=ladd). Runs salto into
-# the folder OUT (its output in OUT.log) and prints "tau Cd Cd_Clift error",
+# the folder OUT (its output in OUT/log) and prints "tau Cd Cd_Clift error",
 # error = Cd / Cd_Clift - 1, Re from the corrected stream and the volume radius.
 # Exits 1 if the run fails. The launcher: $SALTO_LAUNCH, a whole command with
 # its rank count ("srun -n 4"), else $SALTO_MPIRUN -np 2. Used by
@@ -28,12 +28,13 @@ U=0.05 # lattice stream velocity (Mach 0.087); the viscosity sets Re
 read -r nu nx ny <<<"$(awk -v re="$re" -v d="$D" -v w="$W" -v l="$L" -v u=$U 'BEGIN {
   printf "%.10g %d %d\n", u * d / re, l * d, w * d }')"
 # dx = 1 mm, dt = 1 ms: lattice velocities are m/s, accelerations 1e3 m/s2.
+mkdir -p "$out" || exit 1
 "${launch[@]}" "$SALTO" tests/scenes/drag_sphere.ini output.dir="$out" \
   grid.cells_x="$nx" grid.cells_y="$ny" grid.cells_z="$ny" "grains.diameter=$D mm" \
   "grains.x=$((nx / 4)) mm" "grains.y=$((ny / 2)) mm" "grains.z=$((ny / 2)) mm" \
   "initial.velocity_x=$U m/s" "inlet.velocity=$U m/s" "flow.reference_velocity=$U m/s" \
   "fluid.viscosity=$(awk -v nu="$nu" 'BEGIN { printf "%.10g", nu * 1e-3 }') m2/s" \
-  "time.duration=$STEPS ms" "$@" </dev/null >"$out.log" 2>&1 || exit 1
+  "time.duration=$STEPS ms" "$@" </dev/null >"$out/log" 2>&1 || exit 1
 tau=$(awk -v nu="$nu" 'BEGIN { printf "%.4f", 0.5 + 3 * nu }')
 "$PY" - "$out" "$U" "$nu" "$ny" "$tau" <<'PY' || exit 1
 import sys, math, h5py
