@@ -6,11 +6,12 @@ wall_seconds,core_seconds,cells,steps,ranks,run_dir) and draws one panel per
 case: the error against the cost in core seconds, log-log, each setting (the
 operator, walls, coupling and precision that vary within the case; those that
 do not are in the panel's title) its own line through its resolutions, each
-point labelled with its resolution. The Pareto front, the points that no other
-point of the case beats in both cost and error, is the grey line through the
-ringed points. Prints the fronts; --table writes them as Markdown. Rows whose
-error is not a finite number (a saltation run without a rebound) are left out
-and counted. Writes a PNG.
+point labelled with its resolution. The Pareto front, the points of the case
+that no other point dominates (is as cheap and as accurate, and better in one
+of the two), is the grey line through the ringed points. Prints the fronts;
+--table writes them as Markdown. Rows whose error is not a finite positive
+number (a saltation run without a rebound) are left out and counted. Writes a
+PNG.
 """
 import argparse
 import csv
@@ -60,11 +61,17 @@ def read_trade(path):
     return rows
 
 
+def dominates(q, p, cost="core_seconds", error="error"):
+    """Whether q is at least as good as p in cost and error, and better in one."""
+    return (q[cost] <= p[cost] and q[error] <= p[error]
+            and (q[cost] < p[cost] or q[error] < p[error]))
+
+
 def pareto_front(points, cost="core_seconds", error="error"):
-    """The points (dicts) that no other point beats in both: there is none with a
-    lower cost and a lower error. Sorted by cost. Points must have finite values."""
-    front = [p for p in points
-             if not any(q[cost] < p[cost] and q[error] < p[error] for q in points)]
+    """The points (dicts with finite cost and error) that no other point
+    dominates, sorted by cost: none has both a lower cost and a lower error,
+    and none the same error for less cost or the same cost with less error."""
+    front = [p for p in points if not any(dominates(q, p, cost, error) for q in points)]
     return sorted(front, key=lambda p: (p[cost], p[error]))
 
 
