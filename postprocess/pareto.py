@@ -9,13 +9,14 @@ do not are in the panel's title) its own line through its resolutions, each
 point labelled with its resolution. The Pareto front, the points of the case
 that no other point dominates (is as cheap and as accurate, and better in one
 of the two), is the grey line through the ringed points. Prints the fronts;
---table writes them as Markdown. Rows whose error is not a finite positive
-number (a saltation run without a rebound) are left out and counted. Writes a
-PNG.
+--table writes them as Markdown, with a link to the figure. Rows whose error
+is not a finite positive number (a saltation run without a rebound) are left
+out and counted. Writes a PNG.
 """
 import argparse
 import csv
 import math
+import os
 import pathlib
 
 import matplotlib
@@ -162,9 +163,14 @@ def main():
         tables.append(front_table(case, front, varying(sel)))
     text = "\n".join(tables)
     print(text, end="")
-    if args.table:
-        args.table.write_text(text)
     out = args.output or args.csv.with_name("trade.png")
+    if args.table:
+        figure = os.path.relpath(out.resolve(), args.table.resolve().parent)
+        args.table.write_text(
+            f"# Pareto fronts\n\nFrom {args.csv.name} ({len(good)} runs, jobs/trade.sh), by "
+            "postprocess/pareto.py: for each case the runs that no other run dominates (as cheap "
+            "and as accurate, better in one), cheapest first. Core seconds: the time-step loop's "
+            f"wall seconds times the ranks.\n\n![error against cost]({figure})\n\n" + text)
     plot(by_case, out)
     print(f"pareto.py: {len(good)} runs in {len(cases)} cases -> {out}")
 
