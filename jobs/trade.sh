@@ -57,8 +57,10 @@
 #                 saltation.hop_height_max_mm, beside table1_mm); nan (with a
 #                 warning) where the grain never rebounds.
 # Cost: core seconds, summary.json's run.wall_seconds (the time-step loop) times
-# the ranks. A run that fails (salto exits non-zero, or its summary does not say
-# finished) stops the script with its log.
+# the ranks; a run under 10 s is run three times and the fastest kept (its
+# folder holds the last). A run that fails (salto exits non-zero, or its summary
+# does not say finished, or a try ends in another state) stops the script with
+# its log.
 #
 # Outputs in DIR: trade.csv (case,resolution,operator,walls,coupling,precision,
 # error,wall_seconds,core_seconds,cells,steps,ranks,run_dir; "-" where a setting
@@ -178,25 +180,46 @@ failed() { # DIR WHAT
   cat "$1/log" >&2
   exit 1
 }
-# run_salto DIR BINARY SCENE KEY=VALUE...: one run into DIR, its output in DIR/log.
-run_salto() {
+# tries DIR COMMAND...: runs COMMAND, which writes DIR and stops the script if it
+# fails; if that took under $SHORT s of wall time, twice more. A short run's
+# time on a shared machine is mostly the others' load; the fastest of three is
+# nearer its own. Sets $wall, the fastest; stops the script if a try ends in
+# another state than the first (the runs are deterministic).
+SHORT=10 TRIES=3
+tries() {
+  local dir=$1 k w hash first=
+  shift
+  for ((k = 1; k <= TRIES; ++k)); do
+    "$@"
+    finished "$dir" "try $k"
+    w=$(json_value wall_seconds "$dir/summary.json") hash=$(json_value state_hash "$dir/summary.json")
+    [ $k = 1 ] || [ "$hash" = "$first" ] || failed "$dir" "try $k ended in the state $hash, try 1 in $first"
+    if [ $k = 1 ]; then first=$hash wall=$w; fi
+    wall=$(awk -v a="$wall" -v b="$w" 'BEGIN { print (b < a ? b : a) }')
+    awk -v w="$wall" -v s=$SHORT 'BEGIN { exit !(w < s) }' || break
+  done
+}
+# salto_once DIR BINARY SCENE KEY=VALUE...: a run into DIR, its output in DIR/log.
+salto_once() {
   local dir=$1 bin=$2 rc=0
   shift 2
   mkdir -p "$dir"
   "${launch[@]}" "$bin" "$@" output.dir="$dir" run.progress_interval=1000000000 \
     </dev/null >"$dir/log" 2>&1 || rc=$?
-  finished "$dir" "salto exited $rc"
+  [ $rc = 0 ] || failed "$dir" "salto exited $rc"
 }
+run_salto() { tries "$1" salto_once "$@"; } # DIR BINARY SCENE KEY=VALUE...
 finished() { # DIR WHAT: stops the script unless DIR's summary says finished
   local status
   status=$(json_value status "$1/summary.json")
   [ "$status" = finished ] || failed "$1" "$2 (summary status '${status:-none}')"
 }
 nrun=0
-# row CASE RES OPERATOR WALLS COUPLING ERROR DIR: the run's line of trade.csv.
+# row CASE RES OPERATOR WALLS COUPLING ERROR DIR: the run's line of trade.csv,
+# with the fastest try's $wall.
 row() {
-  local s=$7/summary.json wall n prec core
-  wall=$(json_value wall_seconds "$s") n=$(json_value ranks "$s") prec=$(json_value precision "$s")
+  local s=$7/summary.json n prec core
+  n=$(json_value ranks "$s") prec=$(json_value precision "$s")
   core=$(awk -v w="$wall" -v n="$n" 'BEGIN { printf "%.6g", w * n }')
   printf '%s,%s,%s,%s,%s,%s,%.10g,%.6g,%s,%s,%s,%s,%s\n' "$1" "$2" "$3" "$4" "$5" "$prec" "$6" "$wall" \
     "$core" "$(json_value cells "$s")" "$(json_value steps "$s")" "$n" "${7#"$out"/}" >>"$csv"
@@ -206,7 +229,7 @@ row() {
 operator_of() { # DIR: the run's collision operator, with its Smagorinsky constant if any
   local op c
   op=$(ini_value collision operator "$1/scene.ini") c=$(ini_value collision smagorinsky "$1/scene.ini")
-  if awk -v c="$c" 'BEGIN { exit !(c > 0) }'; then echo "$op+smagorinsky$c"; else echo "$op"; fi
+  awk -v op="$op" -v c="$c" 'BEGIN { if (c > 0) printf "%s+smagorinsky%g\n", op, c; else print op }'
 }
 
 case_poiseuille() { # RES
@@ -243,13 +266,15 @@ case_taylor_green() { # RES
   done
 }
 
+drag_once() { # DIR RES COUPLING: sets $line, drag_run.sh's "tau Cd Cd_Clift error"
+  line=$(SALTO=$SALTO SALTO_LAUNCH="${launch[*]}" tests/validate/drag_run.sh "$1" "$2" 5 10 \
+    $((375 * $2)) 20 grains.coupling="$3") || failed "$1" "the drag run failed"
+}
 case_drag() { # RES
-  local r=$1 c dir line err
+  local r=$1 c dir err
   for c in ladd hdbb; do
     dir=$out/runs/drag-d$r-$c
-    line=$(SALTO=$SALTO SALTO_LAUNCH="${launch[*]}" tests/validate/drag_run.sh "$dir" "$r" 5 10 \
-      $((375 * r)) 20 grains.coupling=$c) || failed "$dir" "the drag run failed"
-    finished "$dir" "the drag run"
+    tries "$dir" drag_once "$dir" "$r" $c
     read -r _ _ _ err <<<"$line"
     err=$(awk -v e="$err" 'BEGIN { printf "%.10g", e < 0 ? -e : e }')
     row drag "$r" "$(operator_of "$dir")" - "$c" "$err" "$dir"
