@@ -127,6 +127,14 @@ def plot(by_case, out):
                      fontsize=9)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # At least a factor 4 on each axis, so that two close points do not
+        # fill the panel with tick labels of one decade's fraction.
+        for values, setter in (([r["core_seconds"] for r in rows], ax.set_xlim),
+                               ([r["error"] for r in rows], ax.set_ylim)):
+            lo, hi = min(values), max(values)
+            if hi < 4 * lo:
+                mid = math.sqrt(lo * hi)
+                setter(mid / 2, mid * 2)
         ax.set_xlabel("cost [core seconds]")
         ax.set_ylabel(ERRORS.get(case, "error"))
         ax.grid(True, which="both", alpha=0.25)
