@@ -143,7 +143,9 @@ if [[ " $cases " == *" poiseuille "* ]] && [ "$ranks" -gt 4 ]; then
 fi
 SALTO=${SALTO:-$root/build/salto}
 [ -x "$SALTO" ] || die "no $SALTO: run 'make' in the salto folder"
+SALTO=$(cd "$(dirname "$SALTO")" && pwd)/$(basename "$SALTO") # the runs start in $root
 SALTO_SINGLE=${SALTO_SINGLE:-$(dirname "$SALTO")/single/salto}
+[ ! -x "$SALTO_SINGLE" ] || SALTO_SINGLE=$(cd "$(dirname "$SALTO_SINGLE")" && pwd)/$(basename "$SALTO_SINGLE")
 binaries=("$SALTO")
 [ ! -x "$SALTO_SINGLE" ] || binaries+=("$SALTO_SINGLE")
 
