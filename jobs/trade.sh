@@ -22,6 +22,8 @@
 #   --res CASE=LIST    resolutions for one case (repeatable), e.g. --res drag=10,15
 #   --operators LIST   collision operators of poiseuille and taylor_green
 #                      (default bgk,trt,mrt,regularized)
+#   --tries N          how many times a run under 10 s of wall time is run, its
+#                      fastest time kept (default 3; 1 when only the errors matter)
 #   --quick            poiseuille at 10 and 15 for bgk and trt, taylor_green at
 #                      10 and 15 for bgk (seconds; for the test); the options
 #                      above still override it
@@ -57,7 +59,7 @@
 #                 saltation.hop_height_max_mm, beside table1_mm); nan (with a
 #                 warning) where the grain never rebounds.
 # Cost: core seconds, summary.json's run.wall_seconds (the time-step loop) times
-# the ranks; a run under 10 s is run three times and the fastest kept (its
+# the ranks; a run under 10 s is run --tries times and the fastest kept (its
 # folder holds the last). A run that fails (salto exits non-zero, or its summary
 # does not say finished, or a try ends in another state) stops the script with
 # its log.
@@ -81,7 +83,7 @@ fi
 ALL_CASES="poiseuille taylor_green drag saltation"
 declare -A default_res=([poiseuille]="10 15 20 30" [taylor_green]="10 15 20 30" [drag]="10 15 20"
   [saltation]="10 15")
-out=output/trade ranks=${SLURM_NTASKS:-2} cases='' res='' operators='' quick=0
+out=output/trade ranks=${SLURM_NTASKS:-2} cases='' res='' operators='' tries=3 quick=0
 declare -A case_res=()
 while [ $# -gt 0 ]; do
   opt=$1
@@ -99,6 +101,7 @@ while [ $# -gt 0 ]; do
     --res)
       if [[ $val == *=* ]]; then case_res[${val%%=*}]=${val#*=}; else res=$val; fi ;;
     --operators) operators=$val ;;
+    --tries) tries=$val ;;
     --quick) quick=1 ;;
     -h | --help) usage; exit 0 ;;
     *) die "unknown option '$opt' (see --help)" ;;
@@ -114,6 +117,7 @@ cases=${cases//,/ } pois_ops=${pois_ops//,/ } tg_ops=${tg_ops//,/ }
 
 is_int() { [[ $1 =~ ^[0-9]+$ ]] && [ "$1" -ge "$2" ]; }
 is_int "$ranks" 1 || die "--ranks: '$ranks' is not an integer >= 1"
+is_int "$tries" 1 || die "--tries: '$tries' is not an integer >= 1"
 [ -n "$cases" ] || die "--cases: empty"
 for c in $cases; do
   [[ " $ALL_CASES " == *" $c "* ]] || die "--cases: unknown case '$c' (one of: $ALL_CASES)"
@@ -183,15 +187,15 @@ failed() { # DIR WHAT
   exit 1
 }
 # tries DIR COMMAND...: runs COMMAND, which writes DIR and stops the script if it
-# fails; if that took under $SHORT s of wall time, twice more. A short run's
-# time on a shared machine is mostly the others' load; the fastest of three is
-# nearer its own. Sets $wall, the fastest; stops the script if a try ends in
-# another state than the first (the runs are deterministic).
-SHORT=10 TRIES=3
+# fails; if that took under $SHORT s of wall time, up to $tries times in all. A
+# short run's time on a shared machine is mostly the others' load; the fastest
+# of three is nearer its own. Sets $wall, the fastest; stops the script if a try
+# ends in another state than the first (the runs are deterministic).
+SHORT=10
 tries() {
   local dir=$1 k w hash first=
   shift
-  for ((k = 1; k <= TRIES; ++k)); do
+  for ((k = 1; k <= tries; ++k)); do
     "$@"
     finished "$dir" "try $k"
     w=$(json_value wall_seconds "$dir/summary.json") hash=$(json_value state_hash "$dir/summary.json")

@@ -8,8 +8,8 @@ set -u
 . "$(dirname "$0")/lib.sh"
 SALTO=$(cd "$(dirname "$SALTO")" && pwd)/$(basename "$SALTO")
 export SALTO SALTO_MPIRUN
-if ! jobs/trade.sh --cases poiseuille --res 10,20,40 --operators bgk --out "$WORK/pipe" \
-  >"$WORK/pipe.log" 2>&1; then
+if ! jobs/trade.sh --cases poiseuille --res 10,20,40 --operators bgk --tries 1 \
+  --out "$WORK/pipe" >"$WORK/pipe.log" 2>&1; then
   fail "jobs/trade.sh (poiseuille) failed"; cat "$WORK/pipe.log"; finish; exit
 fi
 
