@@ -118,7 +118,7 @@ cases=${cases//,/ } pois_ops=${pois_ops//,/ } tg_ops=${tg_ops//,/ }
 is_int() { [[ $1 =~ ^[0-9]+$ ]] && [ "$1" -ge "$2" ]; }
 is_int "$ranks" 1 || die "--ranks: '$ranks' is not an integer >= 1"
 is_int "$tries" 1 || die "--tries: '$tries' is not an integer >= 1"
-[ -n "$cases" ] || die "--cases: empty"
+[ -n "${cases// /}" ] || die "--cases: empty"
 for c in $cases; do
   [[ " $ALL_CASES " == *" $c "* ]] || die "--cases: unknown case '$c' (one of: $ALL_CASES)"
 done
@@ -128,7 +128,7 @@ done
 for op in $pois_ops $tg_ops; do
   case $op in bgk | trt | mrt | regularized) ;; *) die "--operators: unknown operator '$op'" ;; esac
 done
-[ -n "$pois_ops" ] || die "--operators: empty"
+if [ -z "${pois_ops// /}" ] || [ -z "${tg_ops// /}" ]; then die "--operators: empty"; fi
 declare -A res_of=()
 for c in $cases; do
   list=${case_res[$c]:-${res:-${default_res[$c]}}}
