@@ -10,6 +10,7 @@
 # (c) postprocess/pareto.py draws the figure, and the front it lists for each
 #     case is non-empty, every listed point is a run that no run dominates
 #     (as cheap and as accurate, better in one), and every such run is listed.
+# (d) bad options: exit 2, one line naming the option, no trade.csv.
 set -u
 . "$(dirname "$0")/lib.sh"
 SALTO=$(cd "$(dirname "$SALTO")" && pwd)/$(basename "$SALTO")
@@ -108,4 +109,17 @@ if [ -z "$report" ]; then
 else
   fail "the listed front:"; echo "$report"
 fi
+
+for args in "--res 3" "--res 20" "--res drag=10 --cases poiseuille" "--cases foo" "--ranks 0" \
+  "--ranks 5" "--operators bgk,xyz" "--tries 0" "--bogus 1" "--ranks"; do
+  # shellcheck disable=SC2086 # the options are words
+  jobs/trade.sh --out "$WORK/bad" $args >"$WORK/bad.out" 2>"$WORK/bad.err"
+  rc=$? opt=${args%% *} opt=${opt%%=*}
+  if [ $rc = 2 ] && [ "$(wc -l <"$WORK/bad.err")" = 1 ] && grep -q -- "$opt" "$WORK/bad.err" &&
+    [ ! -e "$WORK/bad/trade.csv" ]; then
+    pass "trade.sh $args: exit 2, $(cat "$WORK/bad.err")"
+  else
+    fail "trade.sh $args: exit $rc, stderr '$(cat "$WORK/bad.err")'"
+  fi
+done
 finish
