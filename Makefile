@@ -87,11 +87,12 @@ $(BUILD)/version.h: FORCE | $(BUILD)/obj
 run: all
 	$(SALTO_MPIRUN) -np $(NP) $(BUILD)/salto $(SCENE)
 
-# The analytic tests also run on the float32 build: its sweeps collide in float.
+# The analytic tests also run on the float32 build: its sweeps collide in float
+# (and test_trade.sh compares its salto with float64's).
 FLOAT32_TESTS := test_fluid test_collide
 test: all $(TEST_BIN) venv
 	$(Q)$(MAKE) --no-print-directory PRECISION=single BUILD=$(BUILD)/single \
-	  $(FLOAT32_TESTS:%=$(BUILD)/single/tests/%)
+	  $(BUILD)/single/salto $(FLOAT32_TESTS:%=$(BUILD)/single/tests/%)
 	BUILD=$(BUILD) FLOAT32_TESTS="$(FLOAT32_TESTS:%=$(BUILD)/single/tests/%)" \
 	  PYTHON=$(VENV)/bin/python tests/run_all.sh
 

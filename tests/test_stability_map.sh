@@ -6,7 +6,8 @@
 #     limit, not its floor); plain BGK must have found one: BGK at
 #     tau - 1/2 = 1e-5 (Re 44 000 on 16 cells) diverges;
 # (b) for BGK, the Smagorinsky model (C = 0.17) lowers tau_min or leaves it:
-#     its eddy viscosity only ever raises the local relaxation time.
+#     its eddy viscosity only ever raises the local relaxation time;
+# (c) the committed map's pipe case for plain BGK at Mach 0.2 (see below).
 set -u
 . "$(dirname "$0")/lib.sh"
 SALTO=$(cd "$(dirname "$SALTO")" && pwd)/$(basename "$SALTO")
@@ -67,5 +68,33 @@ if [ -n "$a" ] && [ -n "$b" ] && awk -v a="$a" -v b="$b" 'BEGIN { exit !(b <= a)
   pass "BGK: tau_min with Smagorinsky ($b) <= without ($a)"
 else
   fail "BGK: tau_min with Smagorinsky (${b:-none}) is not <= without (${a:-none})"
+fi
+
+# The committed map's pipe row for plain BGK at Mach 0.2 holds: a fresh run of
+# the coarse paper scene with its grain is stable at that tau_min and
+# unstable at the bisection's floor, tau - 1/2 = 1e-5.
+row=$(awk -F, '$1 == "bgk" && $2 == 0 && $3 == 0.2 && $8 == "pipe"' input/stability_map.csv)
+x=$(awk -F, '{ printf "%.4g", $4 - 0.5 }' <<<"$row")
+pipe_verdict() { # X: stable or unstable at tau - 1/2 = X
+  local dir=$WORK/pipe-$1
+  $MAP --case pipe --operators bgk --smagorinsky 0 --machs 0.2 --probe "$1" --out "$dir" \
+    >"$dir.log" 2>&1 || { echo error; cat "$dir.log" >&2; return; }
+  awk -F, 'NR == 2 { print $5 }' "$dir/probe.csv"
+}
+if [ -z "$row" ]; then
+  fail "input/stability_map.csv has no pipe row for bgk, C = 0, Mach 0.2"
+else
+  v=$(pipe_verdict "$x")
+  if [ "$v" = stable ]; then
+    pass "pipe, bgk, Mach 0.2: a fresh run at the map's tau_min - 1/2 = $x is stable"
+  else
+    fail "pipe, bgk, Mach 0.2: a fresh run at the map's tau_min - 1/2 = $x is '$v'"
+  fi
+  v=$(pipe_verdict 1e-5)
+  if [ "$v" = unstable ]; then
+    pass "pipe, bgk, Mach 0.2: a run at tau - 1/2 = 1e-5 is unstable"
+  else
+    fail "pipe, bgk, Mach 0.2: a run at tau - 1/2 = 1e-5 is '$v'"
+  fi
 fi
 finish
