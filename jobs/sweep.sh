@@ -414,17 +414,8 @@ submit() {
 
 run_local() {
   local i stopped=0 pids=()
-  if [ -z "${MPIRUN:-}" ]; then
-    if [ -n "${SALTO_MPIRUN:-}" ]; then
-      MPIRUN=$SALTO_MPIRUN
-    else
-      MPIRUN=mpirun
-      if mpirun --version 2>&1 | grep -q "Open MPI"; then
-        MPIRUN+=" --oversubscribe"
-        [ "$(id -u)" != 0 ] || MPIRUN+=" --allow-run-as-root"
-      fi
-    fi
-  fi
+  . "$root/jobs/launch.sh"
+  [ -n "${MPIRUN:-}" ] || MPIRUN=$(salto_mpirun)
   export MPIRUN NP=${ranks:-2}
   # Each task in its own process group: a Ctrl-C reaches only this script,
   # which asks every task to checkpoint and stop.

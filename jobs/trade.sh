@@ -153,21 +153,8 @@ SALTO_SINGLE=${SALTO_SINGLE:-$(dirname "$SALTO")/single/salto}
 binaries=("$SALTO")
 [ ! -x "$SALTO_SINGLE" ] || binaries+=("$SALTO_SINGLE")
 
-# The launcher: srun inside a Slurm job; else $SALTO_MPIRUN (the tests') or
-# mpirun, with Open MPI's flags where it is Open MPI.
-if [ -n "${SLURM_JOB_ID:-}" ]; then
-  launch=(srun -n "$ranks")
-elif [ -n "${SALTO_MPIRUN:-}" ]; then
-  read -ra launch <<<"$SALTO_MPIRUN"
-  launch+=(-np "$ranks")
-else
-  launch=("${MPIRUN:-mpirun}")
-  if "${launch[0]}" --version 2>&1 | grep -q "Open MPI"; then
-    launch+=(--oversubscribe)
-    [ "$(id -u)" != 0 ] || launch+=(--allow-run-as-root)
-  fi
-  launch+=(-np "$ranks")
-fi
+. "$root/jobs/launch.sh"
+salto_launcher "$ranks"
 
 mkdir -p "$out/runs"
 out=$(cd "$out" && pwd)
