@@ -151,21 +151,8 @@ fi
 SALTO=${SALTO:-$root/build/salto}
 [ -x "$SALTO" ] || die "no $SALTO: run 'make' in the salto folder"
 
-# The launcher: srun inside a Slurm job; else $SALTO_MPIRUN (the tests') or
-# mpirun, with Open MPI's flags where it is Open MPI.
-if [ -n "${SLURM_JOB_ID:-}" ]; then
-  launch=(srun -n "$ranks")
-elif [ -n "${SALTO_MPIRUN:-}" ]; then
-  read -ra launch <<<"$SALTO_MPIRUN"
-  launch+=(-np "$ranks")
-else
-  launch=("${MPIRUN:-mpirun}")
-  if "${launch[0]}" --version 2>&1 | grep -q "Open MPI"; then
-    launch+=(--oversubscribe)
-    [ "$(id -u)" != 0 ] || launch+=(--allow-run-as-root)
-  fi
-  launch+=(-np "$ranks")
-fi
+. "$root/jobs/launch.sh"
+salto_launcher "$ranks"
 # Open MPI's mpirun waits 2 s to kill the ranks of a job that exits non-zero
 # (every unstable run); they have all finished by then. No effect elsewhere.
 export OMPI_MCA_odls_base_sigkill_timeout=${OMPI_MCA_odls_base_sigkill_timeout:-0}

@@ -8,9 +8,11 @@
  * for every scene) and pipe (the coarse paper scene with its grain; it holds
  * for scenes with a pipe). In each case a scene is held to the rows of its
  * operator with the largest measured constant not above its own (a subgrid
- * model only stabilises, so that limit is safe), interpolated in Mach and
- * held constant beyond the measured Mach numbers; its limit is the lowest of
- * the cases that hold for it. */
+ * model only stabilises, so that limit is safe), at the lower of the two
+ * measured Mach numbers around its own (the pipe's limits can change by
+ * orders of magnitude from one to the next, so a line between them would
+ * not be safe) and held constant beyond them; its limit is the lowest of the
+ * cases that hold for it. */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -98,7 +100,7 @@ static int by_mach(const void *a, const void *b) {
 }
 
 /* The limit at mach among the rows of case kind and constant c (sorted by
- * Mach); there is at least one. */
+ * Mach): the lower of the two around it; there is at least one row. */
 static double limit_at(const map_row_t *rows, int n, map_case_t kind, double c, double mach) {
   map_row_t pick[MAP_MAX_ROWS];
   int m = 0;
@@ -109,10 +111,8 @@ static double limit_at(const map_row_t *rows, int n, map_case_t kind, double c, 
   if (mach <= pick[0].mach)
     return pick[0].reynolds;
   for (int k = 1; k < m; ++k)
-    if (mach <= pick[k].mach) {
-      const double t = (mach - pick[k - 1].mach) / (pick[k].mach - pick[k - 1].mach);
-      return pick[k - 1].reynolds + t * (pick[k].reynolds - pick[k - 1].reynolds);
-    }
+    if (mach <= pick[k].mach)
+      return fmin(pick[k - 1].reynolds, pick[k].reynolds);
   return pick[m - 1].reynolds;
 }
 
