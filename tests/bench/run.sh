@@ -60,7 +60,7 @@ absent=$(calc "$(field boundaries_share "$s") + $(field grains_share "$s") + $(f
 printf 'boundaries %s, grains %s, output %s of the step: %s in all\n' "$(field boundaries_share "$s")" \
   "$(field grains_share "$s")" "$(field output_share "$s")" "$absent"
 
-echo "== whole step of the paper scene (q0.84 with its grain in the flow and its snapshots, 2 ranks, 40 steps)"
+echo "== whole step of the paper scene (q0.84 with its grain in the flow and its snapshots, 2 ranks, 40 steps; the fastest of 3 runs)"
 printf '%-6s %11s %11s %7s %7s %7s %7s %7s %7s %7s %7s\n' scene "MLUPS fluid" "MLUPS cells" sweeps bounds ghosts halo grains output checks "B/cell"
 scenes=""
 for res in d10 d30; do
@@ -68,10 +68,21 @@ for res in d10 d30; do
   scene=input/paper/q0.84-$res.ini
   dt=$(sed -n 's/^dt = \([0-9.]*\) us/\1/p' $scene)
   every=$(sed -n 's/^snapshot_interval = \([0-9.]*\) ms/\1/p' $scene)
-  rm -rf "$run"
-  $MPIRUN -np 2 "$BUILD/salto" $scene output.dir="$run" output.fields=false \
-    "time.duration=$(calc "40 * $dt") us" diagnostics.check_interval=40 grains.release_time=0 \
-    >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+  best=0
+  # A step of d10 takes a few ms: the scheduler of a 2-core machine moves
+  # single runs' halo wait by several % of it.
+  for rep in 1 2 3; do
+    rm -rf "$run-$rep"
+    $MPIRUN -np 2 "$BUILD/salto" $scene output.dir="$run-$rep" output.fields=false \
+      "time.duration=$(calc "40 * $dt") us" diagnostics.check_interval=40 grains.release_time=0 \
+      >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+    this=$(field mlups "$run-$rep/summary.json")
+    if awk "BEGIN { exit !($this > $best) }"; then
+      best=$this; rm -rf "$run"; mv "$run-$rep" "$run"
+    else
+      rm -rf "$run-$rep"
+    fi
+  done
   s="$run/summary.json"
   # One snapshot (the initial one) in 40 steps over-weighs it: the share at
   # the scene's own cadence is its cost over that of a cadence's steps.
