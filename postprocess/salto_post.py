@@ -316,20 +316,29 @@ def read_experimental_csv(path):
     return data[:, 0], data[:, 1]
 
 
-# A rebound is a lowest point of the centre within this many radii of resting
-# on the bed top (include/trajectory.h).
-REBOUND_REACH = 1.0
+# A rebound is a lowest point of the centre within REBOUND_REACH radii of
+# resting on the bed top, reached by a fall of at least REBOUND_FALL radii from
+# the highest point since the last rebound or the start (src/trajectory.c).
+REBOUND_REACH, REBOUND_FALL = 1.0, 0.5
 
 
 def rebounds(h, bed_top, radius):
     """Indices of the rebounds in a trajectory's heights h above the invert, as
-    salto's hop record reads them (include/trajectory.h): a lowest point (the
+    salto's hop record reads them (src/trajectory.c): a lowest point (the
     height falls into it and does not fall after it) less than a radius above
-    resting on the bed top (bed_top + radius). The ends of the record are none."""
+    resting on the bed top (bed_top + radius), after a fall of at least half a
+    radius from the highest point since the last rebound (a release dip is
+    none). The ends of the record are none."""
     h = np.asarray(h, float)
     d = np.diff(h)
     reach = bed_top + (1.0 + REBOUND_REACH) * radius
-    return [i for i in range(1, len(h) - 1) if d[i - 1] < 0 <= d[i] and h[i] < reach]
+    found, top = [], -np.inf
+    for i in range(1, len(h) - 1):
+        top = max(top, h[i - 1], h[i])
+        if d[i - 1] < 0 <= d[i] and h[i] < reach and top - h[i] >= REBOUND_FALL * radius:
+            found.append(i)
+            top = h[i]
+    return found
 
 
 def hops(h, bed_top, radius):

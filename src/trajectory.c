@@ -13,9 +13,12 @@
 
 enum { SERIES = 5 }; /* position, velocity, angular velocity, force, torque */
 
-/* A rebound is a lowest point of the centre within this many radii of
- * resting on the bed top. */
-static const double REBOUND_REACH = 1.0;
+/* A rebound is a lowest point of the centre within REBOUND_REACH radii of
+ * resting on the bed top, reached by a fall of at least REBOUND_FALL radii
+ * from the highest point since the last rebound (or the release): the dip
+ * of a grain released just above the bed, before the flow lifts it, is no
+ * rebound, nor is the wobble of one carried along the bed. */
+static const double REBOUND_REACH = 1.0, REBOUND_FALL = 0.5;
 
 typedef struct {
   double time, normal[3], impulse[3], before[3], after[3];
@@ -27,6 +30,7 @@ typedef struct {
   double *height, *length;
   double x_hit;            /* where the current hop began, cells */
   double vz;               /* vertical velocity at the last call */
+  double top;              /* the highest centre since the last rebound, cells above the invert */
 } hops_t;
 
 struct trajectory_s {
@@ -68,6 +72,7 @@ int trajectory_create(const units_t *u, double invert, double bed_top, const gra
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the trajectories");
   }
   for (int k = 0; k < n; ++k) {
+    t->hops[k].top = -INFINITY;
     t->id[k] = g[k].id;
     t->radius[k] = g[k].radius * u->dx;
     t->density[k] = g[k].density * u->density;
@@ -170,10 +175,13 @@ int trajectory_contacts(trajectory_t *t, const coupling_contact_t *c, int n, con
     if (status[k] != GRAIN_MOVING)
       continue;
     const double height = g[k].x[2] - t->invert; /* cells */
+    h->top = fmax(h->top, height);
     const int rebound = h->vz < 0 && g[k].v[2] >= 0 &&
-                        height < t->bed_top + (1.0 + REBOUND_REACH) * g[k].radius;
+                        height < t->bed_top + (1.0 + REBOUND_REACH) * g[k].radius &&
+                        h->top - height >= REBOUND_FALL * g[k].radius;
     h->vz = g[k].v[2];
     if (rebound) {
+      h->top = height;
       if (h->hops > 0)
         h->length[h->hops - 1] = (g[k].x[0] - h->x_hit) * dx;
       h->x_hit = g[k].x[0];
@@ -370,6 +378,7 @@ int trajectory_pack(const trajectory_t *t, unsigned char **buf, size_t *len) {
     put(&b, &h->hops, sizeof h->hops);
     put(&b, &h->x_hit, sizeof h->x_hit);
     put(&b, &h->vz, sizeof h->vz);
+    put(&b, &h->top, sizeof h->top);
     put(&b, h->height, (size_t)h->hops * sizeof *h->height);
     put(&b, h->length, (size_t)h->hops * sizeof *h->length);
   }
@@ -418,6 +427,7 @@ int trajectory_unpack(trajectory_t *t, const unsigned char *buf, size_t len) {
     get(&b, &h->hops, sizeof h->hops);
     get(&b, &h->x_hit, sizeof h->x_hit);
     get(&b, &h->vz, sizeof h->vz);
+    get(&b, &h->top, sizeof h->top);
     if (!b.bad && (h->hops < 0 || (size_t)h->hops > (len - b.at) / (2 * sizeof(double))))
       b.bad = 1;
     const int hops = b.bad ? 0 : h->hops;

@@ -138,6 +138,12 @@ def test_hop_heights():
     assert sp.inner_hop_height(x[:160], z[:160] + 1.01 * R, BED, R) is None
     # The record's ends are no rebounds.
     assert sp.inner_hop_height(x[:81], z[:81], BED, R) is None
+    # A release 1 mm above resting that dips 0.2 mm before the flow lifts it
+    # (a fall under half a radius) is no rebound; the landing after it is.
+    rest = BED + R
+    dip = np.array([rest + 1e-3, rest + 0.9e-3, rest + 0.8e-3, rest + 0.9e-3, rest + 4e-3,
+                    rest + 6e-3, rest + 4e-3, rest + 0.5e-3, rest + 1e-3, rest + 3e-3])
+    assert sp.rebounds(dip, BED, R) == [7]
 
 
 def fake_run(folder, template, flow_rate, tops):
