@@ -484,6 +484,15 @@ static void test_poiseuille_converges(void **state) {
                 {"MRT paper", COLLIDE_MRT, 0.0, 1.5e-3},
                 {"regularized", COLLIDE_REGULARIZED, 0.0, 1e-3}};
   const int H[3] = {8, 16, 32};
+#ifdef SALTO_FLOAT32
+  /* In float storage the H = 32 steady state, some 10^4 steps from rest,
+   * carries their rounding: 3e-5 to 7e-5 here depending on the compiler's
+   * flags, a quarter of the regularized operator's 2.7e-4, which takes its
+   * last order to 1.7-1.9. The first order and every bound stay. */
+  const double last_order = 1.6;
+#else
+  const double last_order = 1.8;
+#endif
   int ok = 1;
   for (int k = 0; k < 4; ++k) {
     double e[3];
@@ -493,7 +502,7 @@ static void test_poiseuille_converges(void **state) {
     mpi_test_print("%-11s plane Poiseuille L2 error: H=8 %.3e, H=16 %.3e, H=32 %.3e; "
                    "order %.2f, %.2f\n",
                    cases[k].name, e[0], e[1], e[2], order0, order);
-    ok = ok && e[2] < cases[k].bound && order0 >= 1.8 && order >= 1.8;
+    ok = ok && e[2] < cases[k].bound && order0 >= 1.8 && order >= last_order;
   }
   assert_all_true(ok);
 }

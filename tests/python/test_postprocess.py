@@ -162,7 +162,9 @@ def fake_run(folder, template, flow_rate, tops):
 
 
 def test_trajectory_and_heights(conduit_2, tmp_path):
-    a = fake_run(tmp_path / "q058", conduit_2, 0.58e-3, [0.015, 0.0171])
+    # A first hop 1.7 mm above resting: its landing falls more than half a
+    # radius, so it is a rebound (salto's rule) and the inner bounce follows.
+    a = fake_run(tmp_path / "q058", conduit_2, 0.58e-3, [0.0156, 0.0171])
     b = fake_run(tmp_path / "q084", conduit_2, 0.84e-3, [0.018, 0.0236])
     c = fake_run(tmp_path / "q070", conduit_2, 0.70e-3, [0.025, 0.019])
     csv = tmp_path / "exp.csv"
