@@ -5,15 +5,22 @@
 #include "mpi_test.h"
 #include "trajectory.h"
 
+/* The record of grain g (radius 1.5 cells) over a bed whose top is 10 cells
+ * above the invert, in units of 1 mm and 1 ms. */
+static trajectory_t *record_of(const grain_t *g) {
+  const units_t u = {.dx = 1e-3, .dt = 1e-3, .density = 1000};
+  trajectory_t *t = NULL;
+  assert_int_equal(trajectory_create(&u, 0.0, 10.0, g, 1, &t), SALTO_OK);
+  return t;
+}
+
 /* A grain bouncing along x on a bed whose top is 10 cells above the invert:
  * parabolic arcs of apex 16 cells, rebounding at height 12 (centre, r = 1.5)
  * every 20 samples; a final arc cut short. Two full hops then one open. */
 static void test_hops(void **state) {
   (void)state;
-  const units_t u = {.dx = 1e-3, .dt = 1e-3, .density = 1000};
   grain_t g = {.id = 1, .radius = 1.5, .density = 2.5};
-  trajectory_t *t = NULL;
-  assert_int_equal(trajectory_create(&u, 0.0, 10.0, &g, 1, &t), SALTO_OK);
+  trajectory_t *t = record_of(&g);
   const int status = GRAIN_MOVING;
   for (int q = 0; q <= 70; ++q) {
     const double s = (q % 20) / 20.0 + 0.025; /* phase in the arc, never at a rebound */
@@ -42,10 +49,8 @@ static void test_hops(void **state) {
  * radius), the landing is. One hop, the one after the landing. */
 static void test_release_dip_is_no_rebound(void **state) {
   (void)state;
-  const units_t u = {.dx = 1e-3, .dt = 1e-3, .density = 1000};
   grain_t g = {.id = 1, .radius = 1.5, .density = 2.5};
-  trajectory_t *t = NULL;
-  assert_int_equal(trajectory_create(&u, 0.0, 10.0, &g, 1, &t), SALTO_OK);
+  trajectory_t *t = record_of(&g);
   const int status = GRAIN_MOVING;
   const double z[] = {12.5, 12.4, 12.3, 12.4, 13.5, 15.0, 16.0, 15.0, 13.5, 12.0, 12.5, 14.0, 14.5};
   const int n = (int)(sizeof z / sizeof z[0]);
