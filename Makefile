@@ -50,6 +50,8 @@ LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
 MAIN_OBJ := $(BUILD)/obj/main.o
 TEST_SRC := $(wildcard tests/test_*.c)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+VALIDATE_SRC := $(wildcard tests/validate/*.c)
+VALIDATE_BIN := $(VALIDATE_SRC:tests/validate/%.c=$(BUILD)/validate/%)
 
 MPIRUN_FLAGS := --oversubscribe $(if $(filter 0,$(shell id -u)),--allow-run-as-root,)
 export SALTO_MPIRUN := $(MPIRUN) $(MPIRUN_FLAGS)
@@ -75,7 +77,11 @@ $(BUILD)/tests/%: tests/%.c $(BUILD)/libsalto.a $(wildcard tests/*.h) | $(BUILD)
 	@echo "  TEST  $@"
 	$(Q)$(CC) $(CFLAGS) -Itests -o $@ $< $(BUILD)/libsalto.a $(LDLIBS) $(TESTLIBS)
 
-$(BUILD)/obj $(BUILD)/tests:
+$(BUILD)/validate/%: tests/validate/%.c $(BUILD)/libsalto.a $(wildcard tests/*.h) | $(BUILD)/validate
+	@echo "  TEST  $@"
+	$(Q)$(CC) $(CFLAGS) -Itests -o $@ $< $(BUILD)/libsalto.a $(LDLIBS) $(TESTLIBS)
+
+$(BUILD)/obj $(BUILD)/tests $(BUILD)/validate:
 	$(Q)mkdir -p $@
 
 # Rewritten only when the revision changes, so only its users recompile.

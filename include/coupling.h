@@ -33,8 +33,11 @@
 #include "lbm.h"
 
 typedef enum {
-  COUPLING_LADD, /* link bounce-back with the moving-wall term (Ladd 1994; Aidun et al. 1998) */
-  COUPLING_HDBB  /* hybrid diffused bounce-back (Krithivasan et al. 2014; the paper's Eq. 5) */
+  COUPLING_LADD,    /* link bounce-back with the moving-wall term (Ladd 1994; Aidun et al. 1998) */
+  COUPLING_DIFFUSE, /* Ladd's returning mass, sent back as the equilibrium at the wall's
+                       velocity: a diffuse reflection per cell */
+  COUPLING_HDBB     /* the paper's Eq. 5 as written (Krithivasan et al. 2014): bounce-back,
+                       then every population of a boundary cell set to f_eq(rho_bar, v) */
 } coupling_bounce_t;
 
 typedef enum {
@@ -55,11 +58,18 @@ typedef enum {
 
 typedef struct {
   coupling_bounce_t bounce;
+  int interpolate;       /* the surface where it crosses each link (Bouzidi et al. 2001),
+                            not half-way: no staircase */
   coupling_refill_t refill;
   coupling_exchange_t exchange;
   grain_params_t mech;   /* lattice units; fluid_density 1 */
   grain_world_t world;   /* borrowed spheres */
   coupling_motion_t motion;
+  int update_steps;      /* the grains move every step (1) or every step pair (2, with
+                            the pair's mean force); 0 means 2 */
+  int cover_release;     /* the momentum of covered and uncovered cells reaches the grain
+                            over this many updates (an exponential release, exact in total);
+                            0 or 1: in the update where it happens */
   double lo[3], hi[3];   /* a grain whose centre leaves [lo, hi) on an axis with lo < hi
                             leaves the run (it reached an open or closed end of the box) */
 } coupling_options_t;
@@ -95,16 +105,20 @@ void coupling_clear_contacts(coupling_t *c);
 
 /* Collective: the momentum of the grains (m v, at the half step) plus what
  * the fluid has handed them that their next kick will add. With the fluid's
- * momentum it is conserved exactly where no other force acts. */
+ * momentum it is conserved exactly where no other force acts (with the
+ * standard exchange: the Galilean one gives the grain what the fluid does not
+ * lose, 1% of the grain's momentum over 100 pairs in test_coupling's case). */
 int coupling_momentum(const coupling_t *c, double p[3]);
 
 /* The grain containing the centre of global cell (x, y, z): its index in
  * coupling_grains(), or -1. */
 int coupling_grain_at(const coupling_t *c, int x, int y, int z);
 
-/* Checkpoints. Collective: the exchange that the grains' next kick will add
- * (COUPLING_PENDING fixed-point values per grain, summed over the ranks). */
-enum { COUPLING_PENDING = 6 };
+/* Checkpoints. Collective: the exchange that the grains' next kicks will add
+ * (COUPLING_PENDING fixed-point values per grain, summed over the ranks: the
+ * links' share, the covered and uncovered cells' share, and what of the
+ * latter is still to be released). */
+enum { COUPLING_PENDING = 18 };
 int coupling_pending(const coupling_t *c, int64_t *total);
 
 /* Collective: sets the grains' states, status and pending exchange (from a

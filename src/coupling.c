@@ -39,9 +39,8 @@
 #include "buffer.h"
 #include "error.h"
 
-enum { ACC = COUPLING_PENDING }; /* fixed-point sums per grain: force, torque */
-enum { NEAR_MAX = 1024 };        /* cells along an axis within reach of a grain */
-static const double PAIR = 2.0; /* steps between grain updates */
+enum { ACC = 6 };         /* fixed-point sums per grain: force, torque */
+enum { NEAR_MAX = 1024 }; /* cells along an axis within reach of a grain */
 static const double FIXED_SCALE = 1099511627776.0; /* 2^40 */
 
 /* Temporary mask values, only inside a mask update. */
@@ -51,6 +50,7 @@ typedef struct {
   size_t n;       /* fluid cell */
   int i;          /* direction into the grain */
   int grain;      /* index */
+  double q;       /* where the link meets the grain's surface, from n, in units of c_i */
 } link_t;
 
 struct coupling_s {
@@ -64,8 +64,12 @@ struct coupling_s {
   int *status;             /* owned: GRAIN_* */
   int *entering;           /* owned: released in this step (its volume's fluid is not its momentum) */
   grain_t *moving;         /* owned: scratch for grain_step */
-  int64_t *acc;            /* owned: ACC per grain, this rank's share */
-  int64_t *sum;            /* owned: ACC per grain, the total (root) */
+  int dt;                  /* steps between grain updates */
+  /* Fixed-point sums, ACC per grain: acc holds the links' share of this rank
+   * (acc[0 .. ACC n)) then the covered and uncovered cells' (cover = acc +
+   * ACC n), reduced together into sum (root); reservoir (root) holds the
+   * latter until it is released. */
+  int64_t *acc, *cover, *sum, *reservoir;
   long step;
   /* Cells inside a grain, local indices (ghosts included). */
   size_t *cells, ncells, capcells;
@@ -147,7 +151,7 @@ int coupling_momentum(const coupling_t *c, double p[3]) {
   int64_t mine[3] = {0}, pending[3];
   for (int k = 0; k < c->n; ++k)
     for (int a = 0; a < 3; ++a)
-      mine[a] += c->acc[ACC * k + a];
+      mine[a] += c->acc[ACC * k + a] + c->cover[ACC * k + a] + c->reservoir[ACC * k + a];
   MPI_CHECK(MPI_Allreduce(mine, pending, 3, MPI_INT64_T, MPI_SUM, c->d->comm));
   for (int a = 0; a < 3; ++a) {
     p[a] = (double)pending[a] / FIXED_SCALE;
@@ -177,9 +181,10 @@ static void add_fixed(coupling_t *c, int64_t *a, double v) {
     c->diverged = 1;
 }
 
-/* Adds momentum p at arm r to grain k's share (force and torque). */
-static void add_momentum(coupling_t *c, int k, const double p[3], const double r[3]) {
-  int64_t *a = &c->acc[ACC * k];
+/* Adds momentum p at arm r to grain k's share in sums (force and torque). */
+static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
+                         const double r[3]) {
+  int64_t *a = &sums[ACC * k];
   const double t[3] = {r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2],
                        r[0] * p[1] - r[1] * p[0]};
   for (int q = 0; q < 3; ++q) {
@@ -311,7 +316,7 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
             double f[LB_Q], p[3];
             next_populations(fd, odd, n, f);
             momentum_of(f, p);
-            add_momentum(c, k, p, r);
+            add_momentum(c, c->cover, k, p, r);
           }
           fd->solid[n] = CELL_GRAIN;
           rc = grow((void **)&c->cells, &c->capcells, c->ncells + 1, sizeof *c->cells);
@@ -357,11 +362,23 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
     arm(c->d, l, c->g[k].x, r);
     for (int a = 0; a < 3; ++a)
       p[a] = -p[a];
-    add_momentum(c, k, p, r);
+    add_momentum(c, c->cover, k, p, r);
   }
   for (size_t q = 0; q < c->nfresh; ++q)
     fd->solid[c->fresh[q]] = CELL_FLUID;
   return rc;
+}
+
+/* Where the link from local cell l along c_i first meets grain g's surface,
+ * in (0, 1] of c_i (l outside, l + c_i inside). */
+static double surface_fraction(const coupling_t *c, const int l[3], int i, const grain_t *g) {
+  double r[3];
+  arm(c->d, l, g->x, r);
+  const double cc = lb_c[i][0] * lb_c[i][0] + lb_c[i][1] * lb_c[i][1] + lb_c[i][2] * lb_c[i][2];
+  const double rc = r[0] * lb_c[i][0] + r[1] * lb_c[i][1] + r[2] * lb_c[i][2];
+  const double rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - g->radius * g->radius;
+  const double q = (-rc - sqrt(fmax(0.0, rc * rc - cc * rr))) / cc;
+  return fmin(1.0, fmax(q, 1e-6));
 }
 
 /* The links from owned fluid cells into grains, grouped by cell. */
@@ -396,7 +413,10 @@ static int build_links(coupling_t *c) {
       const int k = grain_of_cell(c, l);
       assert(k >= 0); /* marked cells are inside a moving grain */
       CHECK(grow((void **)&c->links, &c->caplinks, c->nlinks + 1, sizeof *c->links));
-      c->links[c->nlinks++] = (link_t){.n = n, .i = i, .grain = k};
+      int ln[3];
+      local_of(fd, n, ln);
+      c->links[c->nlinks++] = (link_t){.n = n, .i = i, .grain = k,
+                                       .q = surface_fraction(c, ln, i, &c->g[k])};
     }
   }
   return SALTO_OK;
@@ -412,6 +432,57 @@ static double equilibrium_1(int i, const double u[3]) {
 
 enum { MAX_CELL_LINKS = LB_Q };
 
+/* The population returning along link k, from the one that left, out, and
+ * the moving wall's term: halfway bounce-back, or with the surface at q
+ * along the link Bouzidi, Firdaouss and Lallemand's (2001) linear
+ * interpolation with the moving-wall term of Lallemand and Luo (2003), which
+ * for q < 1/2 needs the cell behind n to be fluid (else halfway). */
+static double returning(const coupling_t *c, int odd, const link_t *k, double out, double wall) {
+  const field_t *fd = lbm_field(c->lb);
+  const double q = k->q;
+  if (!c->o.interpolate)
+    return out - wall;
+  if (q >= 0.5) {
+    const double back = fd->f[field_post(fd, odd, k->n, lb_opp[k->i])] + lb_w[k->i];
+    return (out - wall) / (2.0 * q) + (1.0 - 1.0 / (2.0 * q)) * back;
+  }
+  if (fd->solid[k->n - fd->off[k->i]] != CELL_FLUID)
+    return out - wall;
+  const double behind = fd->f[field_next(fd, odd, k->n, k->i)] + lb_w[k->i];
+  return 2.0 * q * out + (1.0 - 2.0 * q) * behind - wall;
+}
+
+/* The paper's Eq. 5, after the bounce-back of cell n's links: every
+ * population of n becomes f_eq(rho_bar, u_b), rho_bar the cell's density (so
+ * its mass stays) and u_b the surface velocity, at n's centre, of the grain
+ * most of its links go into; that grain takes the momentum the cell loses. */
+static void equilibrate_cell(coupling_t *c, int odd, size_t first, size_t last) {
+  field_t *fd = lbm_field(c->lb);
+  const size_t n = c->links[first].n;
+  int k = c->links[first].grain, most = 0;
+  for (size_t q = first; q < last; ++q) {
+    int count = 0;
+    for (size_t p = first; p < last; ++p)
+      count += c->links[p].grain == c->links[q].grain;
+    if (count > most || (count == most && c->links[q].grain < k))
+      most = count, k = c->links[q].grain;
+  }
+  double f[LB_Q], rho, j[3], r[3], u[3];
+  next_populations(fd, odd, n, f);
+  lb_moments(f, &rho, j);
+  int l[3];
+  local_of(fd, n, l);
+  arm(c->d, l, c->g[k].x, r);
+  surface_velocity(&c->g[k], r, u);
+  lb_equilibrium(rho, u, f);
+  for (int e = 0; e < LB_Q; ++e)
+    fd->f[field_next(fd, odd, n, e)] = (lb_real_t)(f[e] - lb_w[e]);
+  double p[3];
+  for (int a = 0; a < 3; ++a)
+    p[a] = j[a] - rho * u[a];
+  add_momentum(c, c->acc, k, p, r);
+}
+
 /* The links of one cell, [first, last): bounce back, then exchange. */
 static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
   field_t *fd = lbm_field(c->lb);
@@ -421,22 +492,23 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
   for (size_t q = 0; q < count; ++q) {
     const link_t *k = &c->links[first + q];
     const grain_t *g = &c->g[k->grain];
+    const double at = c->o.interpolate ? k->q : 0.5; /* the wall along the link */
     int l[3];
     local_of(fd, k->n, l);
     arm(c->d, l, g->x, r[q]);
     for (int a = 0; a < 3; ++a)
-      r[q][a] += 0.5 * lb_c[k->i][a];
+      r[q][a] += at * lb_c[k->i][a];
     surface_velocity(g, r[q], u[q]);
     out[q] = fd->f[field_post(fd, odd, k->n, k->i)] + lb_w[k->i];
     const double cu = lb_c[k->i][0] * u[q][0] + lb_c[k->i][1] * u[q][1] + lb_c[k->i][2] * u[q][2];
-    in[q] = out[q] - 6.0 * lb_w[k->i] * cu;
+    in[q] = returning(c, odd, k, out[q], 6.0 * lb_w[k->i] * cu);
     returned += in[q];
     weight += equilibrium_1(lb_opp[k->i], u[q]);
   }
-  const double rho_bar = c->o.bounce == COUPLING_HDBB ? returned / weight : 0.0;
+  const double rho_bar = c->o.bounce == COUPLING_DIFFUSE ? returned / weight : 0.0;
   for (size_t q = 0; q < count; ++q) {
     const link_t *k = &c->links[first + q];
-    if (c->o.bounce == COUPLING_HDBB)
+    if (c->o.bounce == COUPLING_DIFFUSE)
       in[q] = rho_bar * equilibrium_1(lb_opp[k->i], u[q]);
     fd->f[field_back(fd, odd, k->n, k->i)] = (lb_real_t)(in[q] - lb_w[k->i]);
     double p[3];
@@ -445,8 +517,10 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
       if (c->o.exchange == EXCHANGE_GALILEAN)
         p[a] -= u[q][a] * (out[q] - in[q]);
     }
-    add_momentum(c, k->grain, p, r[q]);
+    add_momentum(c, c->acc, k->grain, p, r[q]);
   }
+  if (c->o.bounce == COUPLING_HDBB)
+    equilibrate_cell(c, odd, first, last);
 }
 
 static void bounce(coupling_t *c, int odd) {
@@ -476,16 +550,33 @@ static void log_contact(void *ctx, const grain_contact_t *ct) {
   c->log[c->nlog++] = (coupling_contact_t){.step = c->step, .c = *ct};
 }
 
+/* Root: grain k's force and torque, the mean over the steps since the last
+ * update: the links' sums and a share of the covered and uncovered cells'
+ * momentum, whose rest stays in the reservoir (integers: nothing is lost). */
+static void grain_force(coupling_t *c, int k) {
+  const int64_t *links = &c->sum[ACC * k], *cover = &c->sum[ACC * (c->n + k)];
+  int64_t *held = &c->reservoir[ACC * k];
+  const int64_t share = c->o.cover_release > 1 ? c->o.cover_release : 1;
+  double m[ACC];
+  for (int q = 0; q < ACC; ++q) {
+    held[q] += cover[q];
+    const int64_t released = held[q] / share;
+    held[q] -= released;
+    m[q] = (double)(links[q] + released) / (c->dt * FIXED_SCALE);
+  }
+  for (int a = 0; a < 3; ++a) {
+    c->g[k].f[a] = m[a];
+    c->g[k].t[a] = m[3 + a];
+  }
+}
+
 /* Root: the grains' forces from the sums, the step, who leaves. */
 static int move_grains(coupling_t *c) {
   int m = 0;
   for (int k = 0; k < c->n; ++k) {
     if (c->status[k] != GRAIN_MOVING)
       continue;
-    for (int a = 0; a < 3; ++a) { /* the mean over the pair */
-      c->g[k].f[a] = (double)c->sum[ACC * k + a] / (PAIR * FIXED_SCALE);
-      c->g[k].t[a] = (double)c->sum[ACC * k + 3 + a] / (PAIR * FIXED_SCALE);
-    }
+    grain_force(c, k);
     c->moving[m++] = c->g[k];
   }
   if (c->o.motion == MOTION_FIXED || m == 0)
@@ -493,9 +584,9 @@ static int move_grains(coupling_t *c) {
   if (c->o.motion == MOTION_CONSTANT)
     for (int k = 0; k < m; ++k)
       for (int a = 0; a < 3; ++a)
-        c->moving[k].x[a] += PAIR * c->moving[k].v[a];
+        c->moving[k].x[a] += c->dt * c->moving[k].v[a];
   else
-    CHECK(grain_step(c->moving, m, &c->o.world, &c->o.mech, PAIR, log_contact, c));
+    CHECK(grain_step(c->moving, m, &c->o.world, &c->o.mech, c->dt, log_contact, c));
   if (c->log_lost)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the contact log");
   grain_wrap(c->moving, m, &c->o.world);
@@ -527,23 +618,23 @@ static void release(coupling_t *c) {
         memset(c->g[k].v, 0, sizeof c->g[k].v);
         memset(c->g[k].w, 0, sizeof c->g[k].w);
       } else if (c->o.motion == MOTION_FREE)
-        grain_start(&c->g[k], 1, &c->o.mech, PAIR);
+        grain_start(&c->g[k], 1, &c->o.mech, c->dt);
     }
 }
 
 static int after_step(void *ctx, int odd) {
   coupling_t *c = ctx;
   bounce(c, odd);
-  if (!odd)
+  if (!odd && c->dt == 2)
     return SALTO_OK; /* the grains move once per step pair (coupling.h) */
-  const int count = ACC * c->n;
+  const int count = 2 * ACC * c->n; /* the links' and the cells' sums */
   MPI_CHECK(MPI_Reduce(c->acc, c->sum, count, MPI_INT64_T, MPI_SUM, 0, c->d->comm));
   memset(c->acc, 0, (size_t)count * sizeof *c->acc);
   int rc = c->rank == 0 ? move_grains(c) : SALTO_OK;
   CHECK(err_agree(c->d->comm, rc));
   MPI_CHECK(MPI_Bcast(c->g, (int)(c->n * sizeof *c->g), MPI_BYTE, 0, c->d->comm));
   MPI_CHECK(MPI_Bcast(c->status, c->n, MPI_INT, 0, c->d->comm));
-  c->step += 2;
+  c->step += c->dt;
   release(c);
   rc = update_mask(c, odd, 1);
   if (!rc)
@@ -572,6 +663,7 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->o = *o;
   c->n = n;
   c->step = step;
+  c->dt = o->update_steps == 1 ? 1 : 2;
   MPI_Comm_rank(c->d->comm, &c->rank);
   const size_t un = n > 0 ? (size_t)n : 1;
   c->all = malloc(un * sizeof *c->all);
@@ -579,9 +671,12 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->status = calloc(un, sizeof *c->status);
   c->entering = calloc(un, sizeof *c->entering);
   c->moving = malloc(un * sizeof *c->moving);
-  c->acc = calloc(ACC * un, sizeof *c->acc);
-  c->sum = calloc(ACC * un, sizeof *c->sum);
-  int rc = c->all && c->g && c->status && c->entering && c->moving && c->acc && c->sum
+  c->acc = calloc(2 * ACC * un, sizeof *c->acc);
+  c->cover = c->acc ? c->acc + ACC * un : NULL;
+  c->sum = calloc(2 * ACC * un, sizeof *c->sum);
+  c->reservoir = calloc(ACC * un, sizeof *c->reservoir);
+  int rc = c->all && c->g && c->status && c->entering && c->moving && c->acc && c->sum &&
+                   c->reservoir
                ? SALTO_OK
                : err_set(SALTO_ERR_SYSTEM, "out of memory for %d grains", n);
   if (!rc) {
@@ -614,6 +709,7 @@ void coupling_free(coupling_t **c) {
   free(p->moving);
   free(p->acc);
   free(p->sum);
+  free(p->reservoir);
   free(p->cells);
   free(p->fresh);
   free(p->links);
@@ -636,17 +732,40 @@ const coupling_contact_t *coupling_contacts(const coupling_t *c, int *n) {
 
 void coupling_clear_contacts(coupling_t *c) { c->nlog = 0; }
 
+/* Per grain: the links' share, the cells' share, the reservoir (root's). */
 int coupling_pending(const coupling_t *c, int64_t *total) {
-  MPI_CHECK(MPI_Allreduce(c->acc, total, ACC * c->n, MPI_INT64_T, MPI_SUM, c->d->comm));
-  return SALTO_OK;
+  const size_t n = (size_t)c->n;
+  int64_t *mine = malloc(COUPLING_PENDING * (n ? n : 1) * sizeof *mine);
+  const int ok = err_agree(c->d->comm, mine ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of "
+                                                                  "memory for a checkpoint"));
+  if (ok) {
+    free(mine);
+    return ok;
+  }
+  for (size_t k = 0; k < n; ++k)
+    for (int q = 0; q < ACC; ++q) {
+      int64_t *m = &mine[COUPLING_PENDING * k];
+      m[q] = c->acc[ACC * k + q];
+      m[ACC + q] = c->cover[ACC * k + q];
+      m[2 * ACC + q] = c->reservoir[ACC * k + q];
+    }
+  const int rc = MPI_Allreduce(mine, total, COUPLING_PENDING * c->n, MPI_INT64_T, MPI_SUM,
+                               c->d->comm);
+  free(mine);
+  return rc == MPI_SUCCESS ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "MPI_Allreduce failed");
 }
 
 int coupling_restore(coupling_t *c, const grain_t *g, const int *status, const int64_t *pending,
                      long step) {
   memcpy(c->g, g, (size_t)c->n * sizeof *g);
   memcpy(c->status, status, (size_t)c->n * sizeof *status);
-  for (int q = 0; q < ACC * c->n; ++q)
-    c->acc[q] = c->rank == 0 ? pending[q] : 0;
+  for (int k = 0; k < c->n; ++k)
+    for (int q = 0; q < ACC; ++q) {
+      const int64_t *p = &pending[COUPLING_PENDING * k];
+      c->acc[ACC * k + q] = c->rank == 0 ? p[q] : 0;
+      c->cover[ACC * k + q] = c->rank == 0 ? p[ACC + q] : 0;
+      c->reservoir[ACC * k + q] = c->rank == 0 ? p[2 * ACC + q] : 0;
+    }
   c->step = step;
   field_t *fd = lbm_field(c->lb);
   for (size_t q = 0; q < c->ncells; ++q)

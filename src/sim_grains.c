@@ -184,11 +184,14 @@ static int check_resolution(const scene_t *s, sim_options_t *o) {
 static void coupling_from_scene(const scene_t *s, sim_options_t *o) {
   coupling_options_t *c = &o->coupling;
   const units_t *u = &o->units;
-  c->bounce = scene_choice(s, "grains.coupling") == 0 ? COUPLING_LADD : COUPLING_HDBB;
+  c->bounce = (coupling_bounce_t)scene_choice(s, "grains.coupling");
   c->refill = scene_choice(s, "grains.refill") == 0 ? REFILL_EQUILIBRIUM : REFILL_GRAD;
   c->exchange = scene_choice(s, "grains.momentum_exchange") == 0 ? EXCHANGE_STANDARD
                                                                  : EXCHANGE_GALILEAN;
   c->motion = (coupling_motion_t)scene_choice(s, "grains.motion");
+  c->interpolate = scene_choice(s, "grains.surface") == 1;
+  c->update_steps = scene_choice(s, "grains.update") == 0 ? 2 : 1;
+  c->cover_release = (int)scene_int(s, "grains.cover_release");
   c->mech.restitution = scene_real(s, "grains.restitution");
   c->mech.friction = scene_real(s, "grains.friction");
   c->mech.fluid_density = 1.0;

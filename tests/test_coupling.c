@@ -1,11 +1,12 @@
-/* The fluid-grain coupling: momentum conservation of fluid plus grain, and
- * the force oscillation of a sphere translating at constant speed. */
+/* The fluid-grain coupling: momentum conservation of fluid plus a moving
+ * grain for every scheme, and the reduced forms of the probes of
+ * coupling_probes.h (make validate runs their full tables): plane Couette
+ * flow on a grain's surface, the drag of a fixed sphere against tau, the
+ * jitter of a translating sphere's drag, the added mass at three radii. */
 #include <math.h>
 #include <stdlib.h>
 
-#include "coupling.h"
-#include "diag.h"
-#include "lb_box.h"
+#include "coupling_probes.h"
 
 static double fluid_momentum(lbm_t *lb, int a) {
   diag_totals_t t;
@@ -21,19 +22,16 @@ static coupling_grain_t moving_grain(void) {
 }
 
 /* A grain moving through a fully periodic box without gravity: the momentum
- * of the fluid plus the grain's stays what it was, whatever the grain
- * covers and uncovers on its way (three cells per hundred steps), for each
- * bounce-back and refill. */
-static void check_momentum(coupling_bounce_t bounce, coupling_refill_t refill,
-                           coupling_exchange_t exchange) {
+ * of the fluid plus the grain's (with what the fluid has handed it and it has
+ * yet to take) stays what it was, whatever the grain covers and uncovers on
+ * its way (three cells per hundred steps). */
+static void check_momentum(const probe_coupling_t *pc) {
   const int periodic[3] = {1, 1, 1};
   const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.7};
   box_t b;
   box_open(&b, 24, 24, 24, periodic, &cp, NULL, NULL);
   const coupling_grain_t g = moving_grain();
-  const coupling_options_t o = {.bounce = bounce, .refill = refill, .exchange = exchange,
-                                .mech = {.restitution = 1, .friction = 0.8, .fluid_density = 1},
-                                .motion = MOTION_FREE};
+  const coupling_options_t o = probe_options(pc, MOTION_FREE, 1.0);
   coupling_t *c = NULL;
   assert_int_equal(coupling_create(b.lb, &o, &g, 1, 0, &c), SALTO_OK);
   double p0[3], p[3], worst = 0.0;
@@ -49,140 +47,119 @@ static void check_momentum(coupling_bounce_t bounce, coupling_refill_t refill,
   }
   int n;
   const grain_t *now = coupling_grains(c, NULL, &n);
-  mpi_test_print("%s, %s refill, %s exchange: grain moved %.2f cells, momentum drift %.2e of "
-                 "its initial momentum\n",
-                 bounce == COUPLING_LADD ? "Ladd" : "HDBB",
-                 refill == REFILL_GRAD ? "Grad" : "equilibrium",
-                 exchange == EXCHANGE_GALILEAN ? "Galilean" : "standard", now[0].x[0] - g.g.x[0], worst);
-  assert_all_true(now[0].x[0] - g.g.x[0] > 1.5); /* drag slows it: some 250 cells covered and uncovered */
+  mpi_test_print("%s%s, %s refill, %s exchange, release over %d, moved every %d steps: grain "
+                 "moved %.2f cells, momentum drift %.2e of its initial momentum\n",
+                 probe_bounce_name(pc->bounce), pc->interpolate ? " interpolated" : "",
+                 pc->refill == REFILL_GRAD ? "Grad" : "equilibrium",
+                 pc->exchange == EXCHANGE_GALILEAN ? "Galilean" : "standard", pc->cover_release,
+                 pc->update_steps, now[0].x[0] - g.g.x[0], worst);
+  assert_all_true(now[0].x[0] - g.g.x[0] > 0.5); /* drag slows it: some 100 cells covered and uncovered */
   assert_all_true(worst < 1e-9);
   coupling_free(&c);
   box_close(&b);
 }
 
-static void test_momentum_ladd(void **state) {
+static void test_momentum(void **state) {
   (void)state;
-  check_momentum(COUPLING_LADD, REFILL_EQUILIBRIUM, EXCHANGE_STANDARD);
+  const probe_coupling_t cases[] = {
+      {COUPLING_LADD, REFILL_EQUILIBRIUM, 1, 2, EXCHANGE_STANDARD, 0},
+      {COUPLING_DIFFUSE, REFILL_GRAD, 1, 2, EXCHANGE_STANDARD, 0},
+      {COUPLING_HDBB, REFILL_GRAD, 1, 2, EXCHANGE_STANDARD, 0},
+      {COUPLING_LADD, REFILL_GRAD, 8, 2, EXCHANGE_STANDARD, 1},
+      {COUPLING_LADD, REFILL_GRAD, 8, 1, EXCHANGE_STANDARD, 0},
+  }; /* not the Galilean exchange: it gives the grain what the fluid does not lose */
+  for (size_t k = 0; k < sizeof cases / sizeof *cases; ++k)
+    check_momentum(&cases[k]);
 }
 
-static void test_momentum_hdbb(void **state) {
-  (void)state;
-  check_momentum(COUPLING_HDBB, REFILL_GRAD, EXCHANGE_STANDARD);
+static probe_coupling_t scheme(coupling_bounce_t bounce) {
+  return (probe_coupling_t){bounce, REFILL_GRAD, 1, 2, EXCHANGE_STANDARD, 0};
 }
 
-
-/* Drag on a sphere translating at constant speed through a periodic box:
- * its mean over the step pairs after the start, and the standard deviation
- * that the mask's jumps from cell to cell add. */
-static void drag_oscillation(coupling_bounce_t bounce, coupling_refill_t refill, double *mean,
-                             double *sd) {
-  const int periodic[3] = {1, 1, 1};
-  const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.8};
-  box_t b;
-  box_open(&b, 32, 24, 24, periodic, &cp, NULL, NULL);
-  coupling_grain_t g = {.release_step = 0};
-  g.g = (grain_t){.id = 1, .radius = 4.5, .density = 2.5, .x = {8.2, 12.0, 12.0}, .v = {0.02, 0, 0}};
-  const coupling_options_t o = {.bounce = bounce, .refill = refill, .motion = MOTION_CONSTANT,
-                                .mech = {.fluid_density = 1}};
-  coupling_t *c = NULL;
-  assert_int_equal(coupling_create(b.lb, &o, &g, 1, 0, &c), SALTO_OK);
-  double s1 = 0.0, s2 = 0.0;
-  const int skip = 100, pairs = 200;
-  for (int pair = 0; pair < skip + pairs; ++pair) {
-    assert_int_equal(lbm_step_pair(b.lb), SALTO_OK);
-    int n;
-    const grain_t *now = coupling_grains(c, NULL, &n);
-    if (pair >= skip) {
-      s1 += now[0].f[0];
-      s2 += now[0].f[0] * now[0].f[0];
+/* Plane Couette flow on a grain's surface: Ladd's bounce-back is exact
+ * (linear profile, no slip, the stress mu U / H); the diffuse reflection
+ * slips, more as tau grows; Eq. 5's equilibrium cell moves the wall into the
+ * fluid, raising the stress. */
+static void test_couette(void **state) {
+  (void)state;
+  double slip[3][2], stress[3][2];
+  const double taus[2] = {0.8, 1.5};
+  for (int s = 0; s < 3; ++s)
+    for (int t = 0; t < 2; ++t) {
+      const probe_coupling_t pc = scheme((coupling_bounce_t)s);
+      stress[s][t] = probe_couette(&pc, taus[t], &slip[s][t]);
+      mpi_test_print("Couette, %-7s tau %.1f: slip %+.2e, stress / (mu U / H) %.4f\n",
+                     probe_bounce_name((coupling_bounce_t)s), taus[t], slip[s][t], stress[s][t]);
     }
-  }
-  *mean = s1 / pairs;
-  *sd = sqrt(fmax(0.0, s2 / pairs - *mean * *mean));
-  coupling_free(&c);
-  box_close(&b);
+  for (int t = 0; t < 2; ++t)
+    assert_all_true(fabs(slip[COUPLING_LADD][t]) < 1e-4 && fabs(stress[COUPLING_LADD][t] - 1) < 1e-3);
+  assert_all_true(slip[COUPLING_DIFFUSE][1] < slip[COUPLING_DIFFUSE][0] &&
+                  slip[COUPLING_DIFFUSE][0] < 0);
+  assert_all_true(stress[COUPLING_HDBB][0] > 1.02);
 }
 
-static void test_drag_oscillation(void **state) {
+/* The drag of a sphere of 8 cells translating at constant speed jumps as
+ * its mask moves from cell to cell; releasing the covered and uncovered
+ * cells' momentum over 8 updates takes most of that jitter off without
+ * changing the mean drag. */
+static void test_drag_jitter(void **state) {
   (void)state;
-  double m_ladd, sd_ladd, m_hdbb, sd_hdbb;
-  drag_oscillation(COUPLING_LADD, REFILL_EQUILIBRIUM, &m_ladd, &sd_ladd);
-  drag_oscillation(COUPLING_HDBB, REFILL_GRAD, &m_hdbb, &sd_hdbb);
-  mpi_test_print("drag of a sphere at constant speed: Ladd %.4g +- %.3g (%.2f%%), HDBB with Grad "
-                 "refill %.4g +- %.3g (%.2f%%)\n", m_ladd, sd_ladd, 100 * sd_ladd / fabs(m_ladd),
-                 m_hdbb, sd_hdbb, 100 * sd_hdbb / fabs(m_hdbb));
-  /* The drag opposes the motion and both schemes agree on it. */
-  assert_all_true(m_ladd < 0 && m_hdbb < 0 && fabs(m_hdbb - m_ladd) < 0.1 * fabs(m_ladd));
+  double mean[2], jitter[2];
+  const int release[2] = {1, 8};
+  for (int k = 0; k < 2; ++k) {
+    probe_coupling_t pc = scheme(COUPLING_LADD);
+    pc.cover_release = release[k];
+    probe_translating_drag(&pc, 8, 0.8, &mean[k], &jitter[k]);
+    mpi_test_print("translating sphere, D = 8, release over %d: drag %.5g, jitter %.2f%%\n",
+                   release[k], mean[k], 100 * jitter[k]);
+  }
+  assert_all_true(mean[0] < 0 && fabs(mean[1] / mean[0] - 1) < 5e-3);
+  assert_all_true(jitter[1] < jitter[0] / 3);
 }
 
-/* Mean x velocity over the whole box (the sphere's cells count as at rest),
- * and the number of cells inside the grain. */
-static double superficial_velocity(lbm_t *lb, double *solid) {
-  field_t *fd = lbm_field(lb);
-  double sum = 0.0, inside = 0.0;
-  for (int x = 0; x < fd->nx; ++x)
-    for (int y = 0; y < fd->ny; ++y)
-      for (int z = 0; z < fd->nz; ++z) {
-        const size_t n = field_index(fd, x, y, z);
-        double rho, u[3];
-        if (fd->solid[n] == CELL_FLUID) {
-          lbm_cell_moments(lb, n, &rho, u);
-          sum += u[0];
-        }
-        inside += fd->solid[n] == CELL_GRAIN;
-      }
-  *solid = sum_all(inside);
-  const decomp_t *d = lbm_decomp(lb);
-  return sum_all(sum) / ((double)d->n[0] * d->n[1] * d->n[2]);
+/* A sphere started impulsively keeps m / (m + m_A) of its speed; the added
+ * mass C_A fitted to the unsteady Stokes motion, at radii 5, 7.5 and 10: the
+ * staircase's excess over 1/2 falls as 1/a (the fluid trapped in its steps),
+ * and Bouzidi's surface takes part of it. */
+static void test_added_mass(void **state) {
+  (void)state;
+  const double radii[3] = {5, 7.5, 10};
+  double ca[3], kept;
+  for (int k = 0; k < 3; ++k) {
+    const probe_coupling_t pc = scheme(COUPLING_LADD);
+    ca[k] = probe_added_mass(&pc, radii[k], 0.51, &kept);
+    mpi_test_print("added mass, Ladd, a = %4.1f: keeps %.4f of v0 at 3 a/c_s, C_A = %.3f\n",
+                   radii[k], kept, ca[k]);
+  }
+  probe_coupling_t pc = scheme(COUPLING_LADD);
+  pc.interpolate = 1;
+  const double smooth = probe_added_mass(&pc, radii[0], 0.51, &kept);
+  mpi_test_print("added mass, Ladd interpolated, a = %4.1f: C_A = %.3f\n", radii[0], smooth);
+  for (int k = 0; k < 3; ++k) /* first order: (C_A - 1/2) a about constant */
+    assert_all_true(fabs((ca[k] - 0.5) * radii[k] / ((ca[0] - 0.5) * radii[0]) - 1) < 0.2);
+  assert_all_true(ca[2] > 0.5 && ca[2] < 0.65);
+  assert_all_true(smooth - 0.5 < 0.85 * (ca[0] - 0.5));
 }
 
-/* Stokes drag on a fixed sphere in a periodic array, driven by a body force
- * at Re about 0.1: F / (6 pi mu a U) against Hasimoto's factor with the
- * higher terms of Sangani and Acrivos (1982) for a simple cubic array,
- * K = 1 / (1 - 1.7601 c^1/3 + c - 1.5593 c^2 + 3.9799 c^8/3 - 3.0734 c^10/3),
- * c the solid fraction. The sphere is the one of the lattice: a and c are
- * those of the volume of its cells (a nominal radius of 4.5 gives 360 cells,
- * a = 4.41; halfway bounce-back puts the wall between the cells). At steady
- * state the force also balances the body force on the fluid exactly. */
+/* Stokes drag on a fixed sphere in a periodic array (probe_fixed_drag): TRT
+ * at tau 1, within 5% of Hasimoto-Sangani-Acrivos, the force balancing the
+ * body force on the fluid. */
 static void test_stokes_drag(void **state) {
   (void)state;
-  const int L = 24, periodic[3] = {1, 1, 1};
-  const double tau = 1.0, nu = (tau - 0.5) / 3.0, gx = 2e-6, nominal = 4.5;
-  const collide_params_t cp = {.kind = COLLIDE_TRT, .omega = 1.0 / tau, .trt_magic = 3.0 / 16.0,
-                               .g = {gx, 0, 0}};
-  box_t b;
-  box_open(&b, L, L, L, periodic, &cp, NULL, NULL);
-  coupling_grain_t g = {.release_step = 0};
-  g.g = (grain_t){.id = 1, .radius = nominal, .density = 2.5, .x = {12.0, 12.0, 12.0}};
-  const coupling_options_t o = {.bounce = COUPLING_LADD, .motion = MOTION_FIXED,
-                                .mech = {.fluid_density = 1}};
-  coupling_t *c = NULL;
-  assert_int_equal(coupling_create(b.lb, &o, &g, 1, 0, &c), SALTO_OK);
-  box_run(&b, 6000); /* 3.5 viscous times L^2 / nu */
-  int n;
-  const grain_t *now = coupling_grains(c, NULL, &n);
-  diag_totals_t t;
-  assert_int_equal(diag_totals(b.lb, &t), SALTO_OK);
-  double cells;
-  const double U = superficial_velocity(b.lb, &cells), F = now[0].f[0];
-  const double a = cbrt(3.0 * cells / (4.0 * M_PI)), phi = cells / (L * L * L);
-  const double K = 1.0 / (1.0 - 1.7601 * cbrt(phi) + phi - 1.5593 * phi * phi +
-                          3.9799 * pow(phi, 8.0 / 3.0) - 3.0734 * pow(phi, 10.0 / 3.0));
-  const double ratio = F / (6.0 * M_PI * nu * a * U);
-  mpi_test_print("Stokes drag, a = %.3f cells in a %d^3 periodic box (solid fraction %.4f): "
-                 "Re = %.3f, F/(6 pi mu a U) = %.4f, Hasimoto-Sangani-Acrivos K = %.4f (%+.2f%%); "
-                 "force %.6g against the body force on the fluid %.6g\n",
-                 a, L, phi, 2 * a * U / nu, ratio, K, 100 * (ratio / K - 1), F, gx * t.mass);
-  assert_all_true(fabs(F - gx * t.mass) < 1e-3 * F);
-  assert_all_true(fabs(ratio / K - 1) < 0.05);
-  coupling_free(&c);
-  box_close(&b);
+  const probe_coupling_t pc = scheme(COUPLING_LADD);
+  double balance;
+  const double ratio = probe_fixed_drag(&pc, COLLIDE_TRT, 1.0, 24, 4.5, &balance);
+  mpi_test_print("Stokes drag, nominal a = 4.5 in a 24^3 periodic box: F/(6 pi mu a U) over "
+                 "Hasimoto-Sangani-Acrivos %.4f, force over the body force %.6f\n", ratio, balance);
+  assert_all_true(fabs(balance - 1) < 1e-3);
+  assert_all_true(fabs(ratio - 1) < 0.05);
 }
 
 static const struct CMUnitTest tests[] = {
-    cmocka_unit_test(test_momentum_ladd),
-    cmocka_unit_test(test_momentum_hdbb),
-    cmocka_unit_test(test_drag_oscillation),
+    cmocka_unit_test(test_momentum),
+    cmocka_unit_test(test_couette),
+    cmocka_unit_test(test_drag_jitter),
+    cmocka_unit_test(test_added_mass),
     cmocka_unit_test(test_stokes_drag),
 };
 
