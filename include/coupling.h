@@ -99,6 +99,11 @@ void coupling_free(coupling_t **c);
 /* The grains (the same on every rank), their status (GRAIN_*), their count. */
 const grain_t *coupling_grains(const coupling_t *c, const int **status, int *n);
 
+/* Root only: the amplitude of grain k's force at the period of two updates,
+ * half the RMS change of its force from one update to the next, since the
+ * start (or restart) of the run; a force that rings shows here. */
+double coupling_ringing(const coupling_t *c, int k);
+
 /* Root only: the contacts since the log was last cleared (other ranks: none). */
 const coupling_contact_t *coupling_contacts(const coupling_t *c, int *n);
 void coupling_clear_contacts(coupling_t *c);

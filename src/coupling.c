@@ -70,6 +70,10 @@ struct coupling_s {
    * ACC n), reduced together into sum (root); reservoir (root) holds the
    * latter until it is released. */
   int64_t *acc, *cover, *sum, *reservoir;
+  /* Root: each grain's last force and the sum of the squared changes from
+   * update to update (a force ringing at the period of two updates). */
+  double *last_force, *ringing;
+  long *changes;
   long step;
   /* Cells inside a grain, local indices (ghosts included). */
   size_t *cells, ncells, capcells;
@@ -568,6 +572,15 @@ static void grain_force(coupling_t *c, int k) {
     c->g[k].f[a] = m[a];
     c->g[k].t[a] = m[3 + a];
   }
+  if (c->changes[k] >= 0)
+    for (int a = 0; a < 3; ++a)
+      c->ringing[k] += (m[a] - c->last_force[3 * k + a]) * (m[a] - c->last_force[3 * k + a]);
+  ++c->changes[k];
+  memcpy(&c->last_force[3 * k], m, 3 * sizeof *m);
+}
+
+double coupling_ringing(const coupling_t *c, int k) {
+  return c->changes[k] > 0 ? 0.5 * sqrt(c->ringing[k] / (double)c->changes[k]) : 0.0;
 }
 
 /* Root: the grains' forces from the sums, the step, who leaves. */
@@ -675,8 +688,13 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->cover = c->acc ? c->acc + ACC * un : NULL;
   c->sum = calloc(2 * ACC * un, sizeof *c->sum);
   c->reservoir = calloc(ACC * un, sizeof *c->reservoir);
+  c->last_force = calloc(3 * un, sizeof *c->last_force);
+  c->ringing = calloc(un, sizeof *c->ringing);
+  c->changes = malloc(un * sizeof *c->changes);
+  for (int k = 0; c->changes && k < n; ++k)
+    c->changes[k] = -1; /* no force yet to compare with */
   int rc = c->all && c->g && c->status && c->entering && c->moving && c->acc && c->sum &&
-                   c->reservoir
+                   c->reservoir && c->last_force && c->ringing && c->changes
                ? SALTO_OK
                : err_set(SALTO_ERR_SYSTEM, "out of memory for %d grains", n);
   if (!rc) {
@@ -710,6 +728,9 @@ void coupling_free(coupling_t **c) {
   free(p->acc);
   free(p->sum);
   free(p->reservoir);
+  free(p->last_force);
+  free(p->ringing);
+  free(p->changes);
   free(p->cells);
   free(p->fresh);
   free(p->links);

@@ -658,6 +658,21 @@ static void saltation_print(const sim_t *s) {
   fflush(stdout);
 }
 
+/* Root: how much the first grain's force rings from update to update, beside
+ * its weight in water (a ringing force is the coupling's period-2 mode). */
+static void ringing_print(const sim_t *s) {
+  if (!s->grains)
+    return;
+  int n;
+  const grain_t *g = coupling_grains(s->grains, NULL, &n);
+  const units_t *u = &s->o->units;
+  const double to_newton = u->density * pow(u->dx, 4) / (u->dt * u->dt);
+  const double weight = (g[0].density - 1.0) * 4.0 / 3.0 * M_PI * pow(g[0].radius, 3) *
+                        fabs(s->grain_options.mech.gravity[2]);
+  printf("grains      force ringing (half the RMS change between updates) %.3g N, the grain's "
+         "weight in water %.3g N\n", coupling_ringing(s->grains, 0) * to_newton, weight * to_newton);
+}
+
 static void conduit_print(const sim_t *s, const conduit_t *c) {
   if (s->rank != 0 || !c->present)
     return;
@@ -824,8 +839,10 @@ int sim_write_outputs(sim_t *s, int status) {
   CHECK(conduit_numbers(s, &m.c));
   CHECK(gather_perf(s, &m.p));
   conduit_print(s, &m.c);
-  if (s->rank == 0)
+  if (s->rank == 0) {
     saltation_print(s);
+    ringing_print(s);
+  }
   char path[4200];
   if (s->o->write_fields) {
     snprintf(path, sizeof path, "%s/fields.h5", s->o->output_dir);

@@ -141,6 +141,40 @@ static void test_added_mass(void **state) {
   assert_all_true(smooth - 0.5 < 0.85 * (ca[0] - 0.5));
 }
 
+/* The drag of a fixed sphere (nominal a = 3.2 in a 16^3 periodic array) at
+ * tau 0.55, 1 and 1.5: with TRT (Lambda = 3/16) Ladd's bounce-back gives the
+ * same drag to round-off (its steady state depends on Lambda alone); the
+ * diffuse reflection does not (its wall slips more as tau grows, as in
+ * Couette). Printed: Bouzidi's linear interpolation, which is not tied to
+ * Lambda, and BGK, whose halfway wall itself moves with tau. */
+static void test_drag_tau(void **state) {
+  (void)state;
+  const double taus[3] = {0.55, 1.0, 1.5};
+  const struct {
+    collide_kind_t kind;
+    coupling_bounce_t bounce;
+    int interpolate;
+  } cases[4] = {{COLLIDE_TRT, COUPLING_LADD, 0}, {COLLIDE_TRT, COUPLING_LADD, 1},
+                {COLLIDE_TRT, COUPLING_DIFFUSE, 0}, {COLLIDE_BGK, COUPLING_LADD, 0}};
+  double spread[4];
+  for (int k = 0; k < 4; ++k) {
+    probe_coupling_t pc = scheme(cases[k].bounce);
+    pc.interpolate = cases[k].interpolate;
+    double lo = INFINITY, hi = -INFINITY, r[3], balance;
+    for (int t = 0; t < 3; ++t) {
+      r[t] = probe_fixed_drag(&pc, cases[k].kind, taus[t], 16, 3.2, &balance);
+      lo = fmin(lo, r[t]), hi = fmax(hi, r[t]);
+    }
+    spread[k] = hi / lo - 1;
+    mpi_test_print("fixed sphere, %s, %s%s: drag over Hasimoto-Sangani-Acrivos %.4f, %.4f, %.4f at "
+                   "tau 0.55, 1, 1.5 (spread %.2f%%)\n", cases[k].kind == COLLIDE_TRT ? "TRT" : "BGK",
+                   probe_bounce_name(cases[k].bounce), cases[k].interpolate ? " interpolated" : "",
+                   r[0], r[1], r[2], 100 * spread[k]);
+  }
+  assert_all_true(spread[0] < 1e-3);
+  assert_all_true(spread[2] > 0.05);
+}
+
 /* Stokes drag on a fixed sphere in a periodic array (probe_fixed_drag): TRT
  * at tau 1, within 5% of Hasimoto-Sangani-Acrivos, the force balancing the
  * body force on the fluid. */
@@ -161,6 +195,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_drag_jitter),
     cmocka_unit_test(test_added_mass),
     cmocka_unit_test(test_stokes_drag),
+    cmocka_unit_test(test_drag_tau),
 };
 
 MPI_TEST_MAIN("coupling", tests)
