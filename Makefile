@@ -111,7 +111,8 @@ sanitize:
 
 # Speed and memory figures (tests/bench/run.sh); both precisions are built.
 # The validations too long for make test (their reduced forms are in it).
-validate: all venv
+validate: all venv $(VALIDATE_BIN)
+	BUILD=$(BUILD) tests/validate/coupling_tables.sh
 	SALTO=$(BUILD)/salto tests/validate/drag_curve.sh 16 6 12 8000 20 50 100
 
 bench: all $(BUILD)/bench_bandwidth

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Runs the coupling's full tables (coupling_tables.c) on 2 ranks and writes
+# them to docs/coupling.md (or $1): the page's numbers are this run's, none
+# typed. Fails if any table's bound fails.
+set -u
+cd "$(dirname "$0")/../.." || exit 1
+BUILD=${BUILD:-build}
+OUT=${1:-docs/coupling.md}
+SALTO_MPIRUN=${SALTO_MPIRUN:-mpirun --oversubscribe --allow-run-as-root}
+log=$(mktemp)
+trap 'rm -f "$log" "$OUT.tmp"' EXIT
+$SALTO_MPIRUN -np 2 "$BUILD/validate/coupling_tables" >"$log" 2>&1
+rc=$?
+{
+  echo "# The grain coupling, measured"
+  echo
+  echo "Made by \`make validate\` (\`tests/validate/coupling_tables.sh\`, $(date -u +%Y-%m-%d), revision"
+  echo "$(git describe --always --dirty 2>/dev/null)); the probes are in \`tests/coupling_probes.h\`, their"
+  echo "reduced forms in \`tests/test_coupling.c\`. Lattice units."
+  sed -n 's/^\[ figures  \] //p' "$log"
+} >"$OUT.tmp"
+if [ $rc -ne 0 ]; then
+  grep -E "ERROR|LINE|FAILED" "$log"
+  echo "coupling_tables failed: $OUT left as it was"
+  exit 1
+fi
+mv "$OUT.tmp" "$OUT"
+echo "wrote $OUT"
