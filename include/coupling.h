@@ -11,13 +11,18 @@
  *     to every rank;
  *  2. the solid mask follows the grains: a cell a grain leaves is refilled,
  *     the momentum of a cell it covers or uncovers goes to or comes from it.
- * Why pairs: near the bed at tau close to 1/2, the thin film of fluid under a
+ * Every step pair by default (update_steps 2); every step is a choice. Why
+ * pairs: near the bed at tau close to 1/2, the thin film of fluid under a
  * grain answers a change of the grain's velocity within one step, pushing
- * back the next; a grain moved every step then rings at the period of two
- * steps and, at 10 cells per diameter, that mode grows (measured in the
- * paper's coarse scene: the force alternated by 0.1 N, 60 times the grain's
- * weight). The pair's mean force has no such component. The grain still moves
- * less than a tenth of a cell per pair in the paper's scenes.
+ * back the next; a grain moved every step rang at the period of two steps
+ * (in the paper's coarse scene the force alternated by 0.1 N, 60 times the
+ * grain's weight; coupling_ringing() measures it, jobs/coupling_update.sh for
+ * each operator). The pair's mean force has no such component. Timing: the
+ * update at step t moves the grain to x(t + dt) and its velocity to
+ * v(t + dt/2), collisions included; the mask is placed at x(t + dt) and the
+ * links move at v(t + dt/2) for the steps to t + dt, so the force summed
+ * there is the one at the position of the next kick, and a collision's new
+ * velocity reaches the fluid in the very next step.
  *
  * The cells inside a grain are swept like fluid, so the fast path has no
  * branch for them; what they send out is replaced at the links and a cell

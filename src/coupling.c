@@ -1,12 +1,15 @@
 /* coupling: the links between the fluid and the moving grains.
  *
  * Bounce-back (step 1 of coupling.h), on the link from fluid cell n along c_i
- * into a grain, with the grain's surface velocity u_b at the link's midpoint:
- *   Ladd:  f_i'(n) = f_i*(n) - 6 w_i (c_i . u_b)     (i' = opposite of i, rho_0 = 1)
- *   HDBB:  the same, then, over the links of n together, the density rho_bar
- *          for which the equilibria f_eq_i'(rho_bar, u_b) return the mass the
- *          bounce-back returns, and f_i'(n) = f_eq_i'(rho_bar, u_b): the
- *          returning populations are smooth and positive, the mass is Ladd's.
+ * into a grain, with the grain's surface velocity u_b where the link meets
+ * the surface (its midpoint, or with the interpolated surface the crossing):
+ *   ladd:    f_i'(n) = f_i*(n) - 6 w_i (c_i . u_b)   (i' = opposite of i, rho_0 = 1),
+ *            or Bouzidi's interpolation of it (returning());
+ *   diffuse: the same, then, over the links of n together, the density rho_bar
+ *            for which the equilibria f_eq_i'(rho_bar, u_b) return the mass the
+ *            bounce-back returns, and f_i'(n) = f_eq_i'(rho_bar, u_b);
+ *   hdbb:    the paper's Eq. 5: Ladd's, then all 19 populations of n set to
+ *            f_eq(rho(n), u_b at n's centre), n's momentum change to the grain.
  * The paper's "two-sided" bounce-back also bounces the fluid inside a grain
  * back into it; here the inside carries no physics (coupling.h), so only the
  * fluid side is done: the force is that of the outside fluid (Aidun et al.
@@ -23,7 +26,9 @@
  * neighbours and the grain's velocity there (plus, with Grad, the neighbours'
  * non-equilibrium stress) and takes that momentum from the grain. The
  * neighbours are those in the cell's own x plane, which one rank always holds
- * whole: the refill does not depend on the decomposition.
+ * whole: the refill does not depend on the decomposition. That momentum comes
+ * in lumps as the mask steps from cell to cell; it is held on the root and
+ * released over cover_release updates (grain_force), so it adds no jitter.
  *
  * Exact sums. Each rank adds its links' contributions in 64-bit fixed point
  * (2^-40 of a lattice unit); integer sums do not depend on their order, so
