@@ -21,12 +21,13 @@ else
   fail "grain at rest: the run failed"; tail -3 "$out.log"
 fi
 
-# Settling at Re 0.3 in a box periodic along x and y (32 x 32 cells) with
-# walls 64 cells apart: Stokes' law with Hasimoto's correction for a periodic
-# array of spheres, v = (rho_p - rho) V g / (6 pi mu a) (1 - 1.7601 phi^(1/3)
-# + phi). The staircase sphere's hydrodynamic radius is some 10% above its
-# nominal 4 cells at this resolution (Ladd 1994), which slows it as much:
-# within 15%.
+# Settling at Re 0.3 in a periodic box of 32 cells, the fluid carrying the
+# grain's weight in water back (tests/scenes/grain_settling.ini): the
+# terminal velocity relative to the fluid's mean against Stokes' law with the
+# drag factor K of a simple cubic array (Hasimoto 1959, Sangani and Acrivos
+# 1982), v = W / (6 pi mu a K (1 - c + (rho_p / rho) c)), the last factor the
+# fluid's mean velocity in the frame of the box (zero total momentum), a the
+# nominal radius of 4 cells, c the solid fraction. Within 5%.
 out="$WORK/settle"
 if $SALTO_MPIRUN -np 2 "$SALTO" tests/scenes/grain_settling.ini output.dir="$out" >"$out.log" 2>&1; then
   vz=$(build/venv/bin/python - "$out/trajectories.h5" <<'PY'
@@ -36,12 +37,12 @@ print(-f["velocity"][-1, 0, 2])
 PY
   )
   expect=$(awk 'BEGIN { pi = 3.141592653589793; a = 4e-3; mu = 0.1; V = 4 / 3 * pi * a^3;
-    phi = V / (0.032 * 0.032 * 0.064);
-    print (2540 - 1000) * V * 0.1 / (6 * pi * mu * a) * (1 - 1.7601 * phi^(1 / 3) + phi) }')
-  if awk -v v="$vz" -v e="$expect" 'BEGIN { exit !(v > 0.85 * e && v < 1.15 * e) }'; then
+    c = V / 0.032^3; K = 1 / (1 - 1.7601 * c^(1 / 3) + c - 1.5593 * c^2 + 3.9799 * c^(8 / 3) - 3.0734 * c^(10 / 3));
+    print (2540 - 1000) * V * 0.1 / (6 * pi * mu * a * K * (1 - c + 2.54 * c)) }')
+  if awk -v v="$vz" -v e="$expect" 'BEGIN { exit !(v > 0.95 * e && v < 1.05 * e) }'; then
     pass "terminal velocity $vz m/s, Stokes-Hasimoto $expect m/s"
   else
-    fail "terminal velocity $vz m/s, Stokes-Hasimoto $expect m/s (15% allowed)"
+    fail "terminal velocity $vz m/s, Stokes-Hasimoto $expect m/s (5% allowed)"
   fi
 else
   fail "settling: the run failed"; tail -3 "$out.log"
