@@ -762,11 +762,11 @@ void coupling_clear_contacts(coupling_t *c) { c->nlog = 0; }
 int coupling_pending(const coupling_t *c, int64_t *total) {
   const size_t n = (size_t)c->n;
   int64_t *mine = malloc(COUPLING_PENDING * (n ? n : 1) * sizeof *mine);
-  const int ok = err_agree(c->d->comm, mine ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of "
-                                                                  "memory for a checkpoint"));
-  if (ok) {
+  const int failed = err_agree(c->d->comm, mine ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of "
+                                                                      "memory for a checkpoint"));
+  if (failed) {
     free(mine);
-    return ok;
+    return failed;
   }
   for (size_t k = 0; k < n; ++k)
     for (int q = 0; q < ACC; ++q) {

@@ -17,7 +17,9 @@ rc=$?
   echo "Made by \`make validate\` (\`tests/validate/coupling_tables.sh\`, $(date -u +%Y-%m-%d), revision"
   echo "$(git describe --always --dirty 2>/dev/null)); the probes are in \`tests/coupling_probes.h\`, their"
   echo "reduced forms in \`tests/test_coupling.c\`. Lattice units."
-  sed -n 's/^\[ figures  \] //p' "$log"
+  # what the tables print, without cmocka's and mpirun's own lines
+  sed -e 's/^\[ figures  \] //' "$log" | grep -v -e '^\[' -e '^mpirun' -e '^---' -e '^ *$' |
+    sed -e 's/^###/\n###/' -e 's/^\(.*[a-z0-9)]\)$/\n\1\n/' | cat -s
 } >"$OUT.tmp"
 if [ $rc -ne 0 ]; then
   grep -E "ERROR|LINE|FAILED" "$log"
