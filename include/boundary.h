@@ -15,7 +15,10 @@
  * exactly the profile's) or through the equilibrium at the reference density
  * (the paper's inflow, which lets the flux follow the pressure); the outlet is the extrapolation of
  * the paper's Eq. 7 (Yu, Mei and Shyy 2005), a Zou-He pressure outlet
- * (density 1), or a convective outlet (Yang 2013). Lattice units. */
+ * (density 1), or a convective outlet (Yang 2013), which may relax its density
+ * towards 1 (a partially non-reflecting outlet, Rudy and Strikwerda 1980): the
+ * pressure reference that a velocity inlet and a convective outlet otherwise
+ * lack. Lattice units. */
 #ifndef SALTO_BOUNDARY_H
 #define SALTO_BOUNDARY_H
 
@@ -46,6 +49,8 @@ typedef struct {
   boundary_inlet_t inlet_kind;
   void *inlet_ctx;           /* borrowed */
   boundary_outlet_t outlet;  /* kind of CELL_OUTLET links */
+  double outlet_relaxation;  /* convective: the rate per step at which each outlet cell's
+                              * density is pulled towards 1; 0: none */
 } boundary_options_t;
 
 typedef struct boundary_s boundary_t;
@@ -69,6 +74,14 @@ void boundary_set_inlet_scale(boundary_t *b, double s);
  * local plane: planes[3 x + a] += ... (planes NULL: dropped); then the tally
  * restarts. */
 void boundary_take_bed_momentum(boundary_t *b, double *planes);
+
+/* What a fluid at rest at density 1 + 1 gives the bed per step, beyond the
+ * density-1 state that boundary_take_bed_momentum already leaves out: the sum
+ * of 2 w_i c_i over the bed links of each local plane, planes[3 x + a]. A bed
+ * partly buried in the wall and cut by the ends is an open surface, on which
+ * a uniform pressure does not cancel; at rest at density rho the tally is
+ * (rho - 1) times this, to round-off. */
+void boundary_bed_rest(const boundary_t *b, double *planes);
 
 size_t boundary_count(const boundary_t *b);
 

@@ -22,8 +22,9 @@ int diag_totals(const lbm_t *lb, diag_totals_t *t);
 
 /* SALTO_ERR_UNSTABLE, with a message naming the step and the first cell (in
  * global order) whose density or velocity is not finite or whose speed
- * exceeds max_speed (lattice units), else SALTO_OK. */
-int diag_check(const lbm_t *lb, long step, double max_speed);
+ * exceeds max_speed (lattice units), else SALTO_OK. *mean_density: the mean
+ * lattice density of the fluid cells, in the same pass. */
+int diag_check(const lbm_t *lb, long step, double max_speed, double *mean_density);
 
 /* Relative L2 error of the velocity component along `flow` against the plane
  * Poiseuille profile g/(2 nu) s (H - s) across the walls of axis `wall`. */

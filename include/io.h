@@ -84,7 +84,7 @@ double io_snapshot_bytes(const io_snapshot_info_t *info);
 /* Checkpoints: everything a run needs to continue bitwise as if it had never
  * stopped, in the global layout (so it may go on with another number of
  * ranks), written under a temporary name and renamed when complete. */
-enum { IO_CHECKPOINT_FORMAT = 1 };
+enum { IO_CHECKPOINT_FORMAT = 2 };
 
 typedef struct {
   long step;
@@ -92,6 +92,7 @@ typedef struct {
   double totals[6];        /* the initial totals that the summary compares with */
   char initial_hash[17];   /* hex */
   long bed_steps;          /* steps in the bed's averaging window so far */
+  double density_deviation; /* the largest |mean density - 1| seen so far */
   /* The moving grains' state as bytes, the same on every rank (write:
    * borrowed; read: owned by the caller, free(); NULL and 0 without grains). */
   unsigned char *grains;

@@ -32,10 +32,12 @@ typedef struct {
   sim_init_t init;
   double init_velocity[3];    /* lattice units */
   double init_amplitude;      /* lattice units */
+  double init_density;        /* lattice: 1 plus the initial pressure's share */
   double pipe_diameter;       /* cells; 0: no pipe */
   geometry_sphere_t *spheres; /* owned: the fixed spheres (bed, obstacle) */
   int nspheres;
   double bed_top;             /* cells above the invert; 0: no bed */
+  double bed_period;          /* cells along x after which a packed bed repeats; 0: none */
   boundary_wall_t wall;
   boundary_inlet_t inlet_kind;
   double *inlet_u;            /* owned: x-velocity of the inlet, ny x nz, lattice; NULL: none */
@@ -43,6 +45,7 @@ typedef struct {
   long inlet_ramp_steps;      /* steps of the cosine ramp from rest */
   int open_outlet;
   boundary_outlet_t outlet;
+  double outlet_relaxation;   /* per step; 0: none */
   double grain_density;       /* kg/m3 */
   double grain_diameter;      /* m */
   coupling_grain_t *grains;   /* owned: the moving grains, lattice units; NULL: none */

@@ -30,6 +30,7 @@ struct boundary_s {
   ptrdiff_t sx;
   linkset_t set[2][NSET]; /* [group][kind] */
   double *bed_momentum;   /* owned: 3 per local plane */
+  double *bed_rest;       /* owned: 3 per local plane, the sum of 2 w_i c_i over its bed links */
   double inlet_scale;
 };
 
@@ -196,7 +197,8 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
                    (double)UINT32_MAX / LB_Q);
   }
   b->bed_momentum = calloc(3 * (size_t)fd->nx, sizeof *b->bed_momentum);
-  int rc = b->bed_momentum ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory");
+  b->bed_rest = calloc(3 * (size_t)fd->nx, sizeof *b->bed_rest);
+  int rc = b->bed_momentum && b->bed_rest ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory");
   for (int x = 0; x < fd->nx && !rc; ++x) {
     const int group = (x == 0 || x == fd->nx - 1) ? LINKS_EDGE : LINKS_INNER;
     for (int y = 0; y < fd->ny && !rc; ++y)
@@ -208,6 +210,8 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
           const unsigned char cell = fd->solid[n + fd->off[i]];
           if (cell != CELL_FLUID)
             rc = add_link(b, fd, d, group, kind_set(cell), n, i);
+          for (int a = 0; a < 3 && cell == CELL_BED; ++a)
+            b->bed_rest[3 * x + a] += 2.0 * lb_w[i] * lb_c[i][a];
         }
       }
   }
@@ -226,6 +230,7 @@ void boundary_free(boundary_t **b) {
     for (int k = 0; k < NSET; ++k)
       linkset_free(&(*b)->set[g][k]);
   free((*b)->bed_momentum);
+  free((*b)->bed_rest);
   free(*b);
   *b = NULL;
 }
@@ -275,6 +280,10 @@ void boundary_take_bed_momentum(boundary_t *b, double *planes) {
   }
 }
 
+void boundary_bed_rest(const boundary_t *b, double *planes) {
+  memcpy(planes, b->bed_rest, 3 * (size_t)b->nx * sizeof *planes);
+}
+
 static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd,
                         double *momentum) {
   for (size_t k = 0; k < s->count; ++k) {
@@ -287,10 +296,9 @@ static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd
       const size_t n = s->n[k];
       const int i = s->dir[k];
       /* Momentum exchange: what left along c_i and what came back, less the
-       * rest state's share (the stored populations are already without it),
-       * so that the uniform background pressure of the lattice (which a bed
-       * partly buried in the wall does not balance) exerts no force: the
-       * force is that of the gauge pressure and shear. */
+       * share of the rest state at density 1 (the stored populations are
+       * already without it). The share of any other uniform density is
+       * boundary_bed_rest's, which the caller takes off. */
       double *m = momentum + 3 * ((ptrdiff_t)n / b->sx - 1);
       const double exchanged = out + in;
       for (int a = 0; a < 3; ++a)
@@ -349,17 +357,48 @@ static double convective(const where_t *w, size_t n, int j, ptrdiff_t sx, double
   return (previous + U * w->f[next(w, up, j)]) / (1.0 + U);
 }
 
+/* Whether the incoming population along link (n, i) of the outlet comes from
+ * the fluid upstream: that of the cell upstream comes from its neighbour along
+ * c_i, and where that neighbour is solid it is a bounced one, which an
+ * extrapolation must not mix with a streamed one. */
+static int outlet_upstream(const unsigned char *mask, ptrdiff_t sx, const where_t *w, size_t n,
+                           int i, ptrdiff_t planes) {
+  return mask[n - planes * sx] == CELL_FLUID && mask[n - planes * sx + w->off[i]] == CELL_FLUID;
+}
+
+/* Pulls the density of each outlet cell towards 1 at rate k per step, by
+ * adding to its incoming populations from upstream in proportion to their
+ * weights: dp/dt = -k (p - p_ref), the relaxation term of Rudy and Strikwerda
+ * (1980), which lets slow drifts of the pressure level out while the
+ * convective part passes waves. The links of a cell are consecutive. */
+static void relax_outlet(const boundary_t *b, const linkset_t *s, lb_real_t *f, const where_t *w,
+                         const unsigned char *mask) {
+  for (size_t k = 0, e; k < s->count; k = e) {
+    const size_t n = s->n[k];
+    double weight = 0.0;
+    for (e = k; e < s->count && s->n[e] == n; ++e)
+      if (outlet_upstream(mask, b->sx, w, n, s->dir[e], 1))
+        weight += lb_w[lb_opp[s->dir[e]]];
+    if (weight == 0.0)
+      continue;
+    double excess = 0.0; /* of the stored populations: rho - 1 */
+    for (int q = 0; q < LB_Q; ++q)
+      excess += f[next(w, n, q)];
+    const double add = -b->o.outlet_relaxation * excess / weight;
+    for (size_t l = k; l < e; ++l)
+      if (outlet_upstream(mask, b->sx, w, n, s->dir[l], 1))
+        f[back(w, n, s->dir[l])] += (lb_real_t)(add * lb_w[lb_opp[s->dir[l]]]);
+  }
+}
+
 static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const where_t *w,
                          const unsigned char *mask) {
   const ptrdiff_t sx = b->sx;
   for (size_t k = 0; k < s->count; ++k) {
     const size_t n = s->n[k];
     const int i = s->dir[k], j = lb_opp[i];
-    /* The incoming population of a cell upstream comes from its neighbour
-     * along c_i; where that neighbour is solid it is a bounced one, which an
-     * extrapolation must not mix with a streamed one. */
-    const int up1 = mask[n - sx] == CELL_FLUID && mask[n - sx + w->off[i]] == CELL_FLUID;
-    const int up2 = mask[n - 2 * sx] == CELL_FLUID && mask[n - 2 * sx + w->off[i]] == CELL_FLUID;
+    const int up1 = outlet_upstream(mask, sx, w, n, i, 1);
+    const int up2 = outlet_upstream(mask, sx, w, n, i, 2);
     double in;
     if (!up1)
       in = f[post(w, n, i)]; /* no fluid upstream: a wall */
@@ -373,6 +412,8 @@ static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const 
       in = s->previous[k] = convective(w, n, j, sx, s->previous[k]);
     f[back(w, n, i)] = (lb_real_t)(in);
   }
+  if (b->o.outlet == OUTLET_CONVECTIVE && b->o.outlet_relaxation > 0.0)
+    relax_outlet(b, s, f, w, mask);
 }
 
 void boundary_apply(boundary_t *b, field_t *fd, boundary_group_t g, int odd) {

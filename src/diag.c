@@ -162,10 +162,14 @@ typedef struct {
   double max_speed;
   long long first; /* global index of the first bad cell, LLONG_MAX: none */
   double rho, speed;
+  double *planes;  /* per local plane: the sum of rho - 1 and the count of fluid cells */
 } check_ctx_t;
 
 static void check_cell(void *ctx, const fluid_cell_t *c) {
   check_ctx_t *k = ctx;
+  /* rho - 1, not rho: the sum keeps the digits of a small excess. */
+  k->planes[2 * c->x] += c->rho - 1.0;
+  k->planes[2 * c->x + 1] += 1.0;
   if (k->first != LLONG_MAX)
     return;
   const double speed = sqrt(c->u[0] * c->u[0] + c->u[1] * c->u[1] + c->u[2] * c->u[2]);
@@ -176,10 +180,17 @@ static void check_cell(void *ctx, const fluid_cell_t *c) {
   }
 }
 
-int diag_check(const lbm_t *lb, long step, double max_speed) {
+int diag_check(const lbm_t *lb, long step, double max_speed, double *mean_density) {
   const decomp_t *d = lbm_decomp(lb);
   check_ctx_t k = {.d = d, .max_speed = max_speed, .first = LLONG_MAX};
+  if (!(k.planes = calloc(2 * (size_t)d->nx, sizeof *k.planes)))
+    return err_set(SALTO_ERR_SYSTEM, "out of memory for the stability check");
   visit_fluid(lb, check_cell, &k);
+  double sums[2];
+  const int rc = ordered_sum(d, k.planes, 2, sums);
+  free(k.planes);
+  CHECK(rc);
+  *mean_density = 1.0 + sums[0] / sums[1];
   long long global_first = LLONG_MAX;
   MPI_CHECK(MPI_Allreduce(&k.first, &global_first, 1, MPI_LONG_LONG, MPI_MIN, d->comm));
   if (global_first == LLONG_MAX)

@@ -34,6 +34,9 @@ struct sim_s {
   diag_totals_t initial;
   double *bed_momentum;   /* owned: per local plane, over the averaging window */
   long bed_steps;         /* steps in that window */
+  double *bed_rest;       /* owned: per local plane, boundary_bed_rest */
+  double mean_density;    /* of the fluid, at the last check */
+  double density_deviation; /* the largest |mean density - 1| over the checks */
   char failure[1024];
 };
 
@@ -52,11 +55,11 @@ static void init_taylor_green(const sim_t *s, const int g[3], double *rho, doubl
   du[0][0] = a * cx * cy * cz, du[1][0] = -a * sx * sy * cz, du[2][0] = -a * sx * cy * sz;
   du[0][1] = a * sx * sy * cz, du[1][1] = -a * cx * cy * cz, du[2][1] = a * cx * sy * sz;
   const double p = U * U / 16.0 * (cos(2 * k * x) + cos(2 * k * y)) * (cos(2 * k * z) + 2.0);
-  *rho = 1.0 + p / LB_CS2;
+  *rho += p / LB_CS2;
 }
 
 static void init_flow(sim_t *s) {
-  if (s->o->init == INIT_REST)
+  if (s->o->init == INIT_REST && s->o->init_density == 1.0)
     return;
   field_t *fd = lbm_field(s->lb);
   for (int x = 0; x < fd->nx; ++x)
@@ -66,8 +69,8 @@ static void init_flow(sim_t *s) {
         if (fd->solid[n])
           continue;
         const int g[3] = {s->d.x0 + x, y, z};
-        double rho = 1.0, u[3], du[3][3] = {{0}}, f[LB_Q];
-        for (int a = 0; a < 3; ++a)
+        double rho = s->o->init_density, u[3] = {0}, du[3][3] = {{0}}, f[LB_Q];
+        for (int a = 0; a < 3 && s->o->init != INIT_REST; ++a)
           u[a] = s->o->init_velocity[a];
         if (s->o->init == INIT_TAYLOR_GREEN)
           init_taylor_green(s, g, &rho, u, du);
@@ -105,7 +108,7 @@ static int create_solver(sim_t *s) {
       .boundary = {.wall = o->wall, .q = s->geo ? geometry_q : NULL, .q_ctx = s->geo,
                    .inlet = o->inlet_u ? inlet_velocity : NULL, .inlet_ctx = (void *)o,
                    .inlet_kind = o->inlet_kind,
-                   .outlet = o->outlet},
+                   .outlet = o->outlet, .outlet_relaxation = o->outlet_relaxation},
       .open_outlet = o->open_outlet};
   return lbm_create_with(&s->d, &lo, &s->lb);
 }
@@ -180,9 +183,13 @@ int sim_create(MPI_Comm comm, const sim_options_t *o, sim_t **out) {
   if (!rc && !(s->bed_momentum = calloc(3 * (size_t)s->d.nx, sizeof *s->bed_momentum)))
     rc = err_set(SALTO_ERR_SYSTEM, "out of memory");
   rc = err_agree(comm, rc);
+  if (!rc && !(s->bed_rest = calloc(3 * (size_t)s->d.nx, sizeof *s->bed_rest)))
+    rc = err_set(SALTO_ERR_SYSTEM, "out of memory");
+  rc = err_agree(comm, rc);
   if (!rc)
     rc = create_solver(s);
   if (!rc) {
+    boundary_bed_rest(lbm_boundary(s->lb), s->bed_rest);
     init_flow(s);
     rc = err_agree(comm, create_grains(s));
   }
@@ -205,6 +212,7 @@ void sim_free(sim_t **sim) {
   lbm_free(&(*sim)->lb);
   geometry_free(&(*sim)->geo);
   free((*sim)->bed_momentum);
+  free((*sim)->bed_rest);
   free(*sim);
   *sim = NULL;
 }
@@ -217,9 +225,9 @@ static void progress_line(const sim_t *s, double elapsed) {
   const long done = s->step - s->start_step;
   const double mlups = s->initial.fluid_cells * done / elapsed / 1e6;
   const double left = elapsed / done * (s->o->steps - s->step);
-  printf("step %*ld/%ld  t = %.6e s  %8.2f MLUPS  left %02d:%02d:%02d\n",
+  printf("step %*ld/%ld  t = %.6e s  %8.2f MLUPS  left %02d:%02d:%02d  mean density %.6f\n",
          (int)log10((double)s->o->steps) + 1, s->step, s->o->steps, s->step * s->o->units.dt, mlups,
-         (int)(left / 3600), (int)fmod(left / 60, 60), (int)fmod(left, 60));
+         (int)(left / 3600), (int)fmod(left / 60, 60), (int)fmod(left, 60), s->mean_density);
   fflush(stdout);
 }
 
@@ -233,12 +241,22 @@ static double inlet_scale(const sim_t *s) {
 }
 
 /* The bed's momentum is averaged over the second half of the run, when the
- * flow has developed. */
-static void tally_bed(sim_t *s, long since) {
+ * flow has developed; rho is the fluid's mean density now. The bed is an open
+ * surface, on which the lattice's uniform pressure level does not cancel:
+ * the force is taken against the fluid's mean density (the gauge pressure),
+ * which keeps the form drag of the local pressure. Between two checks the
+ * mean density is taken as the mean of its values at both. */
+static void tally_bed(sim_t *s, long since, double rho) {
   const int averaging = s->step > s->o->steps / 2;
   boundary_take_bed_momentum(lbm_boundary(s->lb), averaging ? s->bed_momentum : NULL);
-  if (averaging)
+  if (averaging) {
+    const double excess = 0.5 * (s->mean_density + rho) - 1.0;
+    for (int k = 0; k < 3 * s->d.nx; ++k)
+      s->bed_momentum[k] -= s->bed_rest[k] * excess * (double)since;
     s->bed_steps += since;
+  }
+  s->mean_density = rho;
+  s->density_deviation = fmax(s->density_deviation, fabs(rho - 1.0));
 }
 
 static volatile sig_atomic_t stop_requested;
@@ -349,7 +367,7 @@ static int unpack_grains(sim_t *s, const unsigned char *b, size_t len, long step
 
 static int write_checkpoint(sim_t *s) {
   io_checkpoint_t c = {.step = s->step, .fingerprint = s->o->fingerprint,
-                       .bed_steps = s->bed_steps};
+                       .bed_steps = s->bed_steps, .density_deviation = s->density_deviation};
   totals_to(&s->initial, &c);
   if (s->grains)
     CHECK(pack_grains(s, &c.grains, &c.grains_len));
@@ -392,6 +410,19 @@ int sim_restore(sim_t *s) {
   s->step = s->start_step = c.step;
   s->restarted = 1;
   s->bed_steps = c.bed_steps;
+  s->density_deviation = c.density_deviation;
+  /* A run continued with a longer time.duration averages the bed over the
+   * second half of the new length: a window the first leg opened earlier is
+   * dropped while the new half has not begun. Past it, the window the
+   * checkpoint holds goes on, and summary.json says where it began. */
+  const long half = s->o->steps / 2, opened = half / s->o->check_interval * s->o->check_interval;
+  if (c.step <= half) {
+    s->bed_steps = 0;
+    memset(s->bed_momentum, 0, 3 * (size_t)s->d.nx * sizeof *s->bed_momentum);
+  } else if (c.step - c.bed_steps != opened && s->rank == 0)
+    printf("restart     the bed's average began at %.6g s in the first leg, not at %.6g s as this "
+           "run's would: its bed force is not an uninterrupted run's\n",
+           (double)(c.step - c.bed_steps) * s->o->units.dt, (double)opened * s->o->units.dt);
   s->initial.mass = c.totals[0];
   for (int a = 0; a < 3; ++a)
     s->initial.momentum[a] = c.totals[1 + a];
@@ -471,6 +502,11 @@ int sim_run(sim_t *s) {
       rc = snapshot_if_due(s);
   }
   lbm_lap(&s->output_seconds, &t);
+  /* The mean density the first tally starts from (after a restart, the one
+   * the checkpoint's step had). */
+  if (!rc)
+    rc = diag_check(s->lb, s->step, RUNAWAY_SPEED, &s->mean_density);
+  s->density_deviation = fmax(s->density_deviation, fabs(s->mean_density - 1.0));
   while (s->step < s->o->steps && !rc) {
     if (s->o->inlet_u)
       boundary_set_inlet_scale(lbm_boundary(s->lb), inlet_scale(s));
@@ -483,8 +519,9 @@ int sim_run(sim_t *s) {
       rc = snapshot_if_due(s);
     lbm_lap(&s->output_seconds, &t);
     if (!rc && (s->step % s->o->check_interval == 0 || s->step == s->o->steps)) {
-      rc = diag_check(s->lb, s->step, RUNAWAY_SPEED);
-      tally_bed(s, s->step - tallied);
+      double rho = 1.0;
+      rc = diag_check(s->lb, s->step, RUNAWAY_SPEED, &rho);
+      tally_bed(s, s->step - tallied, rho);
       tallied = s->step;
       lbm_lap(&s->check_seconds, &t);
       const long every = s->o->checkpoint_interval;
@@ -535,7 +572,10 @@ typedef struct {
   int present, bed;
   double q_in, q_out, q_profile;     /* m3/s */
   double u_mean, reynolds_pipe;      /* over the free cross-section */
+  double mean_density, density_deviation; /* lattice: the last check's, the largest |rho - 1| */
   double bed_force[3];               /* N */
+  double bed_from;                   /* s: where the averaging window began */
+  double shear_from, shear_to;       /* m: the window along x of the shear */
   double shear, u_star, reynolds_grain, shields;
 } conduit_t;
 
@@ -622,14 +662,23 @@ static int conduit_numbers(const sim_t *s, conduit_t *c) {
   c->q_profile = o->inlet_flow_rate;
   c->u_mean = c->q_in / (M_PI * R * R - segment_area(R, hb));
   c->reynolds_pipe = c->u_mean * 2.0 * R / u->viscosity;
+  c->mean_density = s->mean_density;
+  c->density_deviation = s->density_deviation;
   if (o->nspheres == 0 || s->bed_steps == 0)
     return SALTO_OK;
   c->bed = 1;
-  /* The shear is taken away from closed ends, where the bed is cut open and
-   * the lattice's pressure level pushes on the cut spheres. */
+  c->bed_from = (double)(s->step - s->bed_steps) * dt;
+  /* The shear is taken away from the ends, where the bed is cut open, over a
+   * whole number of the bed's periods, on which a pressure that varies along
+   * x only slowly gives no streamwise force. */
   const int N = o->n[0];
   const int margin = o->periodic[0] ? 0 : (int)ceil(o->grain_diameter / dx);
-  const int lo = margin < N / 4 ? margin : N / 4, hi = N - lo;
+  const int lo = margin < N / 4 ? margin : N / 4;
+  const double P = o->bed_period;
+  const int periods = P > 0 ? (int)floor((N - 2 * lo) / P) : 0;
+  const int hi = periods > 0 ? lo + (int)lround(periods * P) : N - lo;
+  c->shear_from = lo * dx;
+  c->shear_to = hi * dx;
   double m[3], mw[3];
   CHECK(diag_sum_planes(&s->d, s->bed_momentum, 3, 0, N, m));
   CHECK(diag_sum_planes(&s->d, s->bed_momentum, 3, lo, hi, mw));
@@ -677,8 +726,13 @@ static void json_conduit(FILE *out, const conduit_t *c) {
   json_number(out, "flow_rate_out", c->q_out, ",");
   json_number(out, "flow_rate_profile", c->q_profile, ",");
   json_number(out, "mean_velocity", c->u_mean, ",");
-  json_number(out, "pipe_reynolds", c->reynolds_pipe, c->bed ? "," : "");
+  json_number(out, "pipe_reynolds", c->reynolds_pipe, ",");
+  json_number(out, "mean_density", c->mean_density, ",");
+  json_number(out, "mean_density_deviation", c->density_deviation, c->bed ? "," : "");
   if (c->bed) {
+    json_number(out, "bed_average_from", c->bed_from, ",");
+    json_number(out, "shear_window_from", c->shear_from, ",");
+    json_number(out, "shear_window_to", c->shear_to, ",");
     json_number(out, "bed_force_x", c->bed_force[0], ",");
     json_number(out, "bed_force_y", c->bed_force[1], ",");
     json_number(out, "bed_force_z", c->bed_force[2], ",");

@@ -39,6 +39,7 @@ const scene_key_t sim_keys[] = {
     {"initial", "velocity_x", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along x"},
     {"initial", "velocity_y", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along y"},
     {"initial", "velocity_z", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along z"},
+    {"initial", "pressure", SCENE_REAL, "Pa", "0", -INF, INF, 0, 0, NULL, "uniform pressure of the initial state above the reference density's (fluid.density): the lattice density starts at 1 + p / (cs^2 fluid.density (dx/dt)^2)"},
     {"initial", "amplitude", SCENE_REAL, "m/s", "0", 0, INF, 0, 0, NULL, "velocity amplitude of the Taylor-Green vortex"},
     {"pipe", "diameter", SCENE_REAL, "m", "0", 0, INF, 0, 0, NULL, "inner diameter of a circular pipe along x, centred in the y-z box; 0: no pipe"},
     {"bed", "layers", SCENE_INT, "", "0", 0, 1000, 0, 0, NULL, "layers of fixed spheres packed on the pipe floor; 0: no packed bed"},
@@ -54,6 +55,7 @@ const scene_key_t sim_keys[] = {
     {"inlet", "flow_rate", SCENE_REAL, "m3/s", "0", 0, INF, 0, 0, NULL, "flow rate the inlet carries (the profile's shape scaled to it); 0: the profile's own, integrated over the free cross-section"},
     {"inlet", "ramp_time", SCENE_REAL, "s", "0", 0, INF, 0, 0, NULL, "the inlet velocity rises from rest over this time (cosine ramp)"},
     {"outlet", "kind", SCENE_CHOICE, "", "none", 0, 0, 0, 0, "none|extrapolation|zou_he|convective", "outlet at the x end: extrapolation (the paper's Eq. 7), Zou-He at density 1, convective; none: closed end"},
+    {"outlet", "relaxation_time", SCENE_REAL, "s", "0", 0, INF, 0, 0, NULL, "convective outlet: its density relaxes towards the reference (fluid.density) over this time, the pressure reference a velocity inlet and a convective outlet otherwise lack (Rudy and Strikwerda 1980: about 4 L / c, with c the lattice's sound speed 0.577 dx/dt and L the length); 0: none"},
     {"grains", "density", SCENE_REAL, "kg/m3", "2540", 0, INF, 1, 0, NULL, "density of the moving grains (glass; also the Shields number's)"},
     {"grains", "diameter", SCENE_REAL, "m", "6 mm", 0, INF, 1, 0, NULL, "diameter of the moving grains (also the grain Reynolds and Shields numbers')"},
     {"grains", "source", SCENE_CHOICE, "", "none", 0, 0, 0, 0, "none|scene|file", "moving grains: none; scene: one grain at grains.x, y, z; file: the rows of grains.file"},
@@ -188,6 +190,11 @@ static int read_initial(const scene_t *s, sim_options_t *o) {
   for (int a = 0; a < 3; ++a)
     o->init_velocity[a] = units_velocity_to_lattice(&o->units, scene_real(s, vel[a]));
   o->init_amplitude = units_velocity_to_lattice(&o->units, scene_real(s, "initial.amplitude"));
+  const double c = o->units.dx / o->units.dt;
+  o->init_density = 1.0 + scene_real(s, "initial.pressure") / (LB_CS2 * o->units.density * c * c);
+  if (!(o->init_density > 0.0))
+    return scene_error(s, "initial.pressure", "gives a lattice density of %.6g: it must be above 0",
+                       o->init_density);
   const int cubic = o->n[0] == o->n[1] && o->n[1] == o->n[2];
   const int all_periodic = o->periodic[0] && o->periodic[1] && o->periodic[2];
   if (o->init == INIT_TAYLOR_GREEN && !(cubic && all_periodic))
@@ -265,6 +272,7 @@ static int read_packed_bed(const scene_t *s, sim_options_t *o, int layers) {
   const geometry_box_t box = box_of(o);
   CHECK(geometry_pack_bed(&box, &bed, &o->spheres, &o->nspheres));
   o->bed_top = top;
+  o->bed_period = 2.0 * r;
   return SALTO_OK;
 }
 
@@ -401,12 +409,20 @@ static int read_inlet(const scene_t *s, sim_options_t *o) {
 
 static int read_outlet(const scene_t *s, sim_options_t *o) {
   const int kind = scene_choice(s, "outlet.kind");
+  const double T = scene_real(s, "outlet.relaxation_time");
+  if (T > 0 && kind - 1 != (int)OUTLET_CONVECTIVE)
+    return scene_error(s, "outlet.relaxation_time", "relaxes the convective outlet only "
+                       "(outlet.kind = convective)");
   if (kind == 0)
     return SALTO_OK;
   if (o->periodic[0])
     return scene_error(s, "outlet.kind", "an outlet needs grid.periodic_x = false");
   o->open_outlet = 1;
   o->outlet = (boundary_outlet_t)(kind - 1);
+  if (T > 0 && T < o->units.dt)
+    return scene_error(s, "outlet.relaxation_time", "%g s is shorter than a time step (%g s)", T,
+                       o->units.dt);
+  o->outlet_relaxation = T > 0 ? o->units.dt / T : 0.0;
   return SALTO_OK;
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checkpoint and restart: a run split at a checkpoint, stopped by a signal, or
 # killed with SIGKILL while writing a checkpoint and continued, on another
-# number of ranks, ends bitwise equal to an uninterrupted run; a checkpoint
+# number of ranks, ends bitwise equal to an uninterrupted run, its bed force
+# and the conduit's other numbers too; a checkpoint
 # that is truncated, missing, of another scene or of another format version is
 # refused with exit 2, a message saying which, and nothing written.
 # The scene: tests/scenes/invariance_conduit.ini (a convective outlet, whose
@@ -24,6 +25,14 @@ if [ "$(hash "$WORK/split")" = "$ref" ] && h5same "$WORK/ref/fields.h5" "$WORK/s
   pass "checkpoint at step 800 on 2 ranks, continued on 3: bitwise equal ($ref)"
 else
   fail "split run differs: $(hash "$WORK/split") vs $ref"
+fi
+# The first leg (5 s) averaged the bed over its second half; the continued
+# run (15 s) averages over its own, which begins after the checkpoint.
+conduit() { sed -n '/"conduit"/,/}/p' "$1/summary.json"; }
+if [ -n "$(conduit "$WORK/ref")" ] && [ "$(conduit "$WORK/split")" = "$(conduit "$WORK/ref")" ]; then
+  pass "split run: the conduit's numbers (bed force, shear, mean density) are the uninterrupted run's"
+else
+  fail "split run: the conduit's numbers differ"; diff <(conduit "$WORK/ref") <(conduit "$WORK/split")
 fi
 
 # SIGUSR1 (what Slurm sends before the time limit): checkpoint, exit 4.

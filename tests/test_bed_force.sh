@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The bed force against the fluid's mean density: fluid at rest at a uniform
+# density 1 + d, in the paper's conduit with its bed (closed ends) and in the
+# small jittered one, gives a bed force of zero to round-off on every
+# component, for d above and below 1. Before the force was taken against the
+# mean density, d = 0.01 gave the paper's d10 bed (0.022, -0.053, -0.466) N
+# and a shear of 2.1 Pa.
+set -u
+. "$(dirname "$0")/lib.sh"
+
+value() { sed -n "s/.*\"$1\": \([-0-9.e+]*\).*/\1/p" "$2"; }
+# below A LIMIT: |A| <= LIMIT
+below() { awk -v a="$1" -v t="$2" 'BEGIN { if (a < 0) a = -a; exit !(a <= t) }'; }
+
+at_rest() { # NAME SCENE PRESSURE_PA DENSITY_EXCESS OVERRIDES...
+  local name=$1 scene=$2 p=$3 d=$4
+  shift 4
+  local out="$WORK/$name"
+  if ! $SALTO_MPIRUN -np 2 "$SALTO" "$scene" output.dir="$out" grains.source=none \
+    inlet.profile=none outlet.kind=none initial.pressure="$p" output.fields=false \
+    output.snapshot_interval=0 "$@" >"$out.log" 2>&1; then
+    fail "$name: the run failed"; tail -3 "$out.log"; return
+  fi
+  local j="$out/summary.json" fx fy fz tau rho
+  fx=$(value bed_force_x "$j") fy=$(value bed_force_y "$j") fz=$(value bed_force_z "$j")
+  tau=$(value bed_shear_stress "$j") rho=$(value mean_density "$j")
+  # The state stays uniform (round-off of the rest state), so the mean density is 1 + d.
+  if below "$fx" 1e-10 && below "$fy" 1e-10 && below "$fz" 1e-10 && below "$tau" 1e-9 &&
+    awk -v r="$rho" -v d="$d" 'BEGIN { e = r - 1 - d; if (e < 0) e = -e; exit !(e < 1e-12) }'; then
+    pass "$name: at rest at density $rho, bed force ($fx, $fy, $fz) N, shear $tau Pa"
+  else
+    fail "$name: at rest at density $rho (1 + $d), bed force ($fx, $fy, $fz) N, shear $tau Pa (each within 1e-10 N, 1e-9 Pa)"
+  fi
+}
+
+# The paper's d10 conduit: p = d cs^2 rho (dx/dt)^2 = d 33333.3 Pa; 200 steps.
+at_rest paper_denser input/paper/q0.58-d10.ini 333.33333333333333 0.01 time.duration=0.012
+at_rest paper_lighter input/paper/q0.58-d10.ini -1000 -0.03 time.duration=0.012
+# The jittered bed (no period): (dx/dt)^2 = 0.16 m2/s2; its 200 steps.
+at_rest jittered_denser tests/scenes/invariance_conduit.ini 2.6666666666666667 0.05
+at_rest jittered_lighter tests/scenes/invariance_conduit.ini -0.53333333333333333 -0.01
+finish
