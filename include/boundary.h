@@ -15,10 +15,7 @@
  * exactly the profile's) or through the equilibrium at the reference density
  * (the paper's inflow, which lets the flux follow the pressure); the outlet is the extrapolation of
  * the paper's Eq. 7 (Yu, Mei and Shyy 2005), a Zou-He pressure outlet
- * (density 1), or a convective outlet (Yang 2013), which may relax its density
- * towards 1 (a partially non-reflecting outlet, Rudy and Strikwerda 1980): the
- * pressure reference that a velocity inlet and a convective outlet otherwise
- * lack. Lattice units. */
+ * (density 1), or a convective outlet (Yang 2013). Lattice units. */
 #ifndef SALTO_BOUNDARY_H
 #define SALTO_BOUNDARY_H
 
@@ -49,8 +46,6 @@ typedef struct {
   boundary_inlet_t inlet_kind;
   void *inlet_ctx;           /* borrowed */
   boundary_outlet_t outlet;  /* kind of CELL_OUTLET links */
-  double outlet_relaxation;  /* convective: the rate per step at which each outlet cell's
-                              * density is pulled towards 1; 0: none */
 } boundary_options_t;
 
 typedef struct boundary_s boundary_t;
@@ -84,6 +79,10 @@ void boundary_take_bed_momentum(boundary_t *b, double *planes);
 void boundary_bed_rest(const boundary_t *b, double *planes);
 
 size_t boundary_count(const boundary_t *b);
+
+/* Adds drho w_j to the convective outlet's memory of each population j it
+ * sent: the field's density was shifted by drho (at rest). */
+void boundary_shift_outlet_state(boundary_t *b, double drho);
 
 /* Whether the outlet carries state from step to step (the convective one). */
 int boundary_has_outlet_state(const boundary_t *b);

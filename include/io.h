@@ -93,6 +93,7 @@ typedef struct {
   char initial_hash[17];   /* hex */
   long bed_steps;          /* steps in the bed's averaging window so far */
   double density_deviation; /* the largest |mean density - 1| seen so far */
+  double late_deviation;   /* the same over the run's second half */
   /* The moving grains' state as bytes, the same on every rank (write:
    * borrowed; read: owned by the caller, free(); NULL and 0 without grains). */
   unsigned char *grains;

@@ -45,7 +45,7 @@ typedef struct {
   long inlet_ramp_steps;      /* steps of the cosine ramp from rest */
   int open_outlet;
   boundary_outlet_t outlet;
-  double outlet_relaxation;   /* per step; 0: none */
+  long density_hold_interval; /* steps between the shifts that hold the mean density; 0: none */
   double grain_density;       /* kg/m3 */
   double grain_diameter;      /* m */
   coupling_grain_t *grains;   /* owned: the moving grains, lattice units; NULL: none */

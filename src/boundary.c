@@ -264,6 +264,14 @@ void boundary_outlet_state(boundary_t *b, const field_t *fd, double *yz5, int re
   }
 }
 
+void boundary_shift_outlet_state(boundary_t *b, double drho) {
+  for (int g = 0; g < 2; ++g) {
+    linkset_t *s = &b->set[g][SET_OUTLET];
+    for (size_t k = 0; k < s->count && s->previous; ++k)
+      s->previous[k] += drho * lb_w[lb_opp[s->dir[k]]];
+  }
+}
+
 size_t boundary_count(const boundary_t *b) {
   size_t c = 0;
   for (int g = 0; g < 2; ++g)
@@ -357,48 +365,17 @@ static double convective(const where_t *w, size_t n, int j, ptrdiff_t sx, double
   return (previous + U * w->f[next(w, up, j)]) / (1.0 + U);
 }
 
-/* Whether the incoming population along link (n, i) of the outlet comes from
- * the fluid upstream: that of the cell upstream comes from its neighbour along
- * c_i, and where that neighbour is solid it is a bounced one, which an
- * extrapolation must not mix with a streamed one. */
-static int outlet_upstream(const unsigned char *mask, ptrdiff_t sx, const where_t *w, size_t n,
-                           int i, ptrdiff_t planes) {
-  return mask[n - planes * sx] == CELL_FLUID && mask[n - planes * sx + w->off[i]] == CELL_FLUID;
-}
-
-/* Pulls the density of each outlet cell towards 1 at rate k per step, by
- * adding to its incoming populations from upstream in proportion to their
- * weights: dp/dt = -k (p - p_ref), the relaxation term of Rudy and Strikwerda
- * (1980), which lets slow drifts of the pressure level out while the
- * convective part passes waves. The links of a cell are consecutive. */
-static void relax_outlet(const boundary_t *b, const linkset_t *s, lb_real_t *f, const where_t *w,
-                         const unsigned char *mask) {
-  for (size_t k = 0, e; k < s->count; k = e) {
-    const size_t n = s->n[k];
-    double weight = 0.0;
-    for (e = k; e < s->count && s->n[e] == n; ++e)
-      if (outlet_upstream(mask, b->sx, w, n, s->dir[e], 1))
-        weight += lb_w[lb_opp[s->dir[e]]];
-    if (weight == 0.0)
-      continue;
-    double excess = 0.0; /* of the stored populations: rho - 1 */
-    for (int q = 0; q < LB_Q; ++q)
-      excess += f[next(w, n, q)];
-    const double add = -b->o.outlet_relaxation * excess / weight;
-    for (size_t l = k; l < e; ++l)
-      if (outlet_upstream(mask, b->sx, w, n, s->dir[l], 1))
-        f[back(w, n, s->dir[l])] += (lb_real_t)(add * lb_w[lb_opp[s->dir[l]]]);
-  }
-}
-
 static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const where_t *w,
                          const unsigned char *mask) {
   const ptrdiff_t sx = b->sx;
   for (size_t k = 0; k < s->count; ++k) {
     const size_t n = s->n[k];
     const int i = s->dir[k], j = lb_opp[i];
-    const int up1 = outlet_upstream(mask, sx, w, n, i, 1);
-    const int up2 = outlet_upstream(mask, sx, w, n, i, 2);
+    /* The incoming population of a cell upstream comes from its neighbour
+     * along c_i; where that neighbour is solid it is a bounced one, which an
+     * extrapolation must not mix with a streamed one. */
+    const int up1 = mask[n - sx] == CELL_FLUID && mask[n - sx + w->off[i]] == CELL_FLUID;
+    const int up2 = mask[n - 2 * sx] == CELL_FLUID && mask[n - 2 * sx + w->off[i]] == CELL_FLUID;
     double in;
     if (!up1)
       in = f[post(w, n, i)]; /* no fluid upstream: a wall */
@@ -412,8 +389,6 @@ static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const 
       in = s->previous[k] = convective(w, n, j, sx, s->previous[k]);
     f[back(w, n, i)] = (lb_real_t)(in);
   }
-  if (b->o.outlet == OUTLET_CONVECTIVE && b->o.outlet_relaxation > 0.0)
-    relax_outlet(b, s, f, w, mask);
 }
 
 void boundary_apply(boundary_t *b, field_t *fd, boundary_group_t g, int odd) {

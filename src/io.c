@@ -612,6 +612,7 @@ static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_che
   H5_CHECK(attr_long(file, "step", c->step));
   H5_CHECK(attr_long(file, "bed_steps", c->bed_steps));
   H5_CHECK(attr_double(file, "density_deviation", c->density_deviation));
+  H5_CHECK(attr_double(file, "late_deviation", c->late_deviation));
   H5_CHECK(attr_string(file, "precision", LB_PRECISION));
   H5_CHECK(attr_string(file, "fingerprint", c->fingerprint));
   H5_CHECK(attr_string(file, "initial_hash", c->initial_hash));
@@ -694,6 +695,7 @@ static int read_checkpoint_file(const char *path, lbm_t *lb, io_checkpoint_t *c,
   H5_CHECK(read_attr(file, "step", H5T_NATIVE_LONG, &c->step));
   H5_CHECK(read_attr(file, "bed_steps", H5T_NATIVE_LONG, &c->bed_steps));
   H5_CHECK(read_attr(file, "density_deviation", H5T_NATIVE_DOUBLE, &c->density_deviation));
+  H5_CHECK(read_attr(file, "late_deviation", H5T_NATIVE_DOUBLE, &c->late_deviation));
   GO(small_io(file, "initial_totals", c->totals, 6, 0, d->rank));
   GO(populations_io(file, lb, 0));
   GO(bed_io(file, d, bed, 0));

@@ -37,6 +37,7 @@ struct sim_s {
   double *bed_rest;       /* owned: per local plane, boundary_bed_rest */
   double mean_density;    /* of the fluid, at the last check */
   double density_deviation; /* the largest |mean density - 1| over the checks */
+  double late_deviation;  /* the same over the second half of the run */
   char failure[1024];
 };
 
@@ -108,7 +109,7 @@ static int create_solver(sim_t *s) {
       .boundary = {.wall = o->wall, .q = s->geo ? geometry_q : NULL, .q_ctx = s->geo,
                    .inlet = o->inlet_u ? inlet_velocity : NULL, .inlet_ctx = (void *)o,
                    .inlet_kind = o->inlet_kind,
-                   .outlet = o->outlet, .outlet_relaxation = o->outlet_relaxation},
+                   .outlet = o->outlet},
       .open_outlet = o->open_outlet};
   return lbm_create_with(&s->d, &lo, &s->lb);
 }
@@ -240,6 +241,23 @@ static double inlet_scale(const sim_t *s) {
   return s->step >= T ? 1.0 : 0.5 * (1.0 - cos(M_PI * (double)s->step / (double)T));
 }
 
+/* Adds drho to the density of every fluid cell, at rest in its frame (w_i
+ * drho to each population; the momentum stays), and to the convective
+ * outlet's memory of what it sent. The pressure level of the flow, which a
+ * velocity inlet and a convective outlet leave free, is a gauge for an
+ * incompressible flow: a uniform shift moves it and drives nothing. */
+static void shift_density(sim_t *s, double drho) {
+  field_t *fd = lbm_field(s->lb);
+  for (int x = 0; x < fd->nx; ++x)
+    for (int y = 0; y < fd->ny; ++y)
+      for (int z = 0; z < fd->nz; ++z) {
+        const size_t n = field_index(fd, x, y, z);
+        for (int i = 0; i < LB_Q && fd->solid[n] == CELL_FLUID; ++i)
+          fd->f[(size_t)i * fd->ncell + n] += (lb_real_t)(drho * lb_w[i]);
+      }
+  boundary_shift_outlet_state(lbm_boundary(s->lb), drho);
+}
+
 /* The bed's momentum is averaged over the second half of the run, when the
  * flow has developed; rho is the fluid's mean density now. The bed is an open
  * surface, on which the lattice's uniform pressure level does not cancel:
@@ -254,6 +272,7 @@ static void tally_bed(sim_t *s, long since, double rho) {
     for (int k = 0; k < 3 * s->d.nx; ++k)
       s->bed_momentum[k] -= s->bed_rest[k] * excess * (double)since;
     s->bed_steps += since;
+    s->late_deviation = fmax(s->late_deviation, fabs(rho - 1.0));
   }
   s->mean_density = rho;
   s->density_deviation = fmax(s->density_deviation, fabs(rho - 1.0));
@@ -367,7 +386,8 @@ static int unpack_grains(sim_t *s, const unsigned char *b, size_t len, long step
 
 static int write_checkpoint(sim_t *s) {
   io_checkpoint_t c = {.step = s->step, .fingerprint = s->o->fingerprint,
-                       .bed_steps = s->bed_steps, .density_deviation = s->density_deviation};
+                       .bed_steps = s->bed_steps, .density_deviation = s->density_deviation,
+                       .late_deviation = s->late_deviation};
   totals_to(&s->initial, &c);
   if (s->grains)
     CHECK(pack_grains(s, &c.grains, &c.grains_len));
@@ -411,13 +431,16 @@ int sim_restore(sim_t *s) {
   s->restarted = 1;
   s->bed_steps = c.bed_steps;
   s->density_deviation = c.density_deviation;
-  /* A run continued with a longer time.duration averages the bed over the
-   * second half of the new length: a window the first leg opened earlier is
-   * dropped while the new half has not begun. Past it, the window the
-   * checkpoint holds goes on, and summary.json says where it began. */
+  s->late_deviation = c.late_deviation;
+  /* A run continued with a longer time.duration averages the bed (and
+   * watches the mean density) over the second half of the new length: what
+   * the first leg gathered is dropped while the new half has not begun. Past
+   * it, the window the checkpoint holds goes on, and summary.json says where
+   * it began. */
   const long half = s->o->steps / 2, opened = half / s->o->check_interval * s->o->check_interval;
   if (c.step <= half) {
     s->bed_steps = 0;
+    s->late_deviation = 0.0;
     memset(s->bed_momentum, 0, 3 * (size_t)s->d.nx * sizeof *s->bed_momentum);
   } else if (c.step - c.bed_steps != opened && s->rank == 0)
     printf("restart     the bed's average began at %.6g s in the first leg, not at %.6g s as this "
@@ -518,12 +541,21 @@ int sim_run(sim_t *s) {
     if (!rc)
       rc = snapshot_if_due(s);
     lbm_lap(&s->output_seconds, &t);
-    if (!rc && (s->step % s->o->check_interval == 0 || s->step == s->o->steps)) {
+    const int check = s->step % s->o->check_interval == 0 || s->step == s->o->steps;
+    const long held = s->o->density_hold_interval;
+    const int hold = held > 0 && s->step % held == 0;
+    if (!rc && (check || hold)) {
       double rho = 1.0;
       rc = diag_check(s->lb, s->step, RUNAWAY_SPEED, &rho);
       tally_bed(s, s->step - tallied, rho);
       tallied = s->step;
+      if (!rc && hold) {
+        shift_density(s, 1.0 - rho);
+        rc = diag_check(s->lb, s->step, RUNAWAY_SPEED, &s->mean_density);
+      }
       lbm_lap(&s->check_seconds, &t);
+    }
+    if (!rc && check) {
       const long every = s->o->checkpoint_interval;
       const int due = every > 0 && (s->step % every == 0 || s->step == s->o->steps);
       const int stop = !rc && stop_now(s);
@@ -572,7 +604,8 @@ typedef struct {
   int present, bed;
   double q_in, q_out, q_profile;     /* m3/s */
   double u_mean, reynolds_pipe;      /* over the free cross-section */
-  double mean_density, density_deviation; /* lattice: the last check's, the largest |rho - 1| */
+  double mean_density;               /* lattice, at the end */
+  double density_deviation[2];       /* the largest |mean density - 1|: whole run, second half */
   double bed_force[3];               /* N */
   double bed_from;                   /* s: where the averaging window began */
   double shear_from, shear_to;       /* m: the window along x of the shear */
@@ -663,7 +696,8 @@ static int conduit_numbers(const sim_t *s, conduit_t *c) {
   c->u_mean = c->q_in / (M_PI * R * R - segment_area(R, hb));
   c->reynolds_pipe = c->u_mean * 2.0 * R / u->viscosity;
   c->mean_density = s->mean_density;
-  c->density_deviation = s->density_deviation;
+  c->density_deviation[0] = s->density_deviation;
+  c->density_deviation[1] = s->late_deviation;
   if (o->nspheres == 0 || s->bed_steps == 0)
     return SALTO_OK;
   c->bed = 1;
@@ -728,7 +762,9 @@ static void json_conduit(FILE *out, const conduit_t *c) {
   json_number(out, "mean_velocity", c->u_mean, ",");
   json_number(out, "pipe_reynolds", c->reynolds_pipe, ",");
   json_number(out, "mean_density", c->mean_density, ",");
-  json_number(out, "mean_density_deviation", c->density_deviation, c->bed ? "," : "");
+  json_number(out, "mean_density_deviation", c->density_deviation[0], ",");
+  json_number(out, "mean_density_deviation_second_half", c->density_deviation[1],
+              c->bed ? "," : "");
   if (c->bed) {
     json_number(out, "bed_average_from", c->bed_from, ",");
     json_number(out, "shear_window_from", c->shear_from, ",");

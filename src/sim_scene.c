@@ -26,6 +26,7 @@ const scene_key_t sim_keys[] = {
     {"grid", "periodic_y", SCENE_BOOL, "", "true", 0, 0, 0, 0, NULL, "periodic along y; otherwise a bounce-back wall half a cell outside"},
     {"grid", "periodic_z", SCENE_BOOL, "", "true", 0, 0, 0, 0, NULL, "periodic along z; otherwise a bounce-back wall half a cell outside"},
     {"fluid", "density", SCENE_REAL, "kg/m3", "1000", 0, INF, 1, 0, NULL, "density"},
+    {"fluid", "hold_density_interval", SCENE_INT, "", "0", 0, COUNT, 0, 0, NULL, "steps between the uniform shifts of every fluid cell's density that bring the fluid's mean density back to the reference (fluid.density), rounded up to an even number: the pressure level, which a velocity inlet and a convective outlet leave free (the start alone compresses the fluid by about u/c); 0: left free"},
     {"fluid", "viscosity", SCENE_REAL, "m2/s", "1.0e-6", 0, INF, 1, 0, NULL, "kinematic viscosity (water at 20 C: 1.0e-6)"},
     {"time", "dt", SCENE_REAL, "s", NULL, 0, INF, 1, 0, NULL, "time step; sets tau and the Mach number"},
     {"time", "duration", SCENE_REAL, "s", NULL, 0, INF, 1, 0, NULL, "simulated time; the step count is rounded up to an even number"},
@@ -55,7 +56,6 @@ const scene_key_t sim_keys[] = {
     {"inlet", "flow_rate", SCENE_REAL, "m3/s", "0", 0, INF, 0, 0, NULL, "flow rate the inlet carries (the profile's shape scaled to it); 0: the profile's own, integrated over the free cross-section"},
     {"inlet", "ramp_time", SCENE_REAL, "s", "0", 0, INF, 0, 0, NULL, "the inlet velocity rises from rest over this time (cosine ramp)"},
     {"outlet", "kind", SCENE_CHOICE, "", "none", 0, 0, 0, 0, "none|extrapolation|zou_he|convective", "outlet at the x end: extrapolation (the paper's Eq. 7), Zou-He at density 1, convective; none: closed end"},
-    {"outlet", "relaxation_time", SCENE_REAL, "s", "0", 0, INF, 0, 0, NULL, "convective outlet: its density relaxes towards the reference (fluid.density) over this time, the pressure reference a velocity inlet and a convective outlet otherwise lack (Rudy and Strikwerda 1980: about 4 L / c, with c the lattice's sound speed 0.577 dx/dt and L the length); 0: none"},
     {"grains", "density", SCENE_REAL, "kg/m3", "2540", 0, INF, 1, 0, NULL, "density of the moving grains (glass; also the Shields number's)"},
     {"grains", "diameter", SCENE_REAL, "m", "6 mm", 0, INF, 1, 0, NULL, "diameter of the moving grains (also the grain Reynolds and Shields numbers')"},
     {"grains", "source", SCENE_CHOICE, "", "none", 0, 0, 0, 0, "none|scene|file", "moving grains: none; scene: one grain at grains.x, y, z; file: the rows of grains.file"},
@@ -181,6 +181,7 @@ static int read_steps(const scene_t *s, sim_options_t *o) {
   o->steps = even_up((long)steps);
   o->progress_interval = even_up(scene_int(s, "run.progress_interval"));
   o->check_interval = even_up(scene_int(s, "diagnostics.check_interval"));
+  o->density_hold_interval = even_up(scene_int(s, "fluid.hold_density_interval"));
   return SALTO_OK;
 }
 
@@ -409,20 +410,12 @@ static int read_inlet(const scene_t *s, sim_options_t *o) {
 
 static int read_outlet(const scene_t *s, sim_options_t *o) {
   const int kind = scene_choice(s, "outlet.kind");
-  const double T = scene_real(s, "outlet.relaxation_time");
-  if (T > 0 && kind - 1 != (int)OUTLET_CONVECTIVE)
-    return scene_error(s, "outlet.relaxation_time", "relaxes the convective outlet only "
-                       "(outlet.kind = convective)");
   if (kind == 0)
     return SALTO_OK;
   if (o->periodic[0])
     return scene_error(s, "outlet.kind", "an outlet needs grid.periodic_x = false");
   o->open_outlet = 1;
   o->outlet = (boundary_outlet_t)(kind - 1);
-  if (T > 0 && T < o->units.dt)
-    return scene_error(s, "outlet.relaxation_time", "%g s is shorter than a time step (%g s)", T,
-                       o->units.dt);
-  o->outlet_relaxation = T > 0 ? o->units.dt / T : 0.0;
   return SALTO_OK;
 }
 

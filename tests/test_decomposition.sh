@@ -2,9 +2,13 @@
 # The fields after 200 steps are bitwise identical on 1, 2, 3 and 4 ranks
 # (23 planes: even and uneven slabs, a slab face through the obstacle; the
 # conduit with its bed, curved walls, inlet and outlet; moving grains, whose
-# trajectories and collisions must be identical too).
+# trajectories and collisions must be identical too; the conduit's bed force
+# and mean density, with the mean density held, too).
 set -u
 . "$(dirname "$0")/lib.sh"
+
+# The conduit's numbers (bed force, shear, mean density), as printed.
+conduit() { sed -n '/"conduit"/,/}/p' "$1/summary.json"; }
 
 for scene in invariance_seam invariance_closed invariance_conduit invariance_grains; do
   for np in 1 2 3 4; do
@@ -25,6 +29,7 @@ for scene in invariance_seam invariance_closed invariance_conduit invariance_gra
       h5diff -q "$WORK/$scene-1/trajectories.h5" "$out/trajectories.h5" >/dev/null || same_grains=0
     fi
     if [ "$hash" = "$ref_hash" ] && [ "$same_grains" = 1 ] &&
+      [ "$(conduit "$out")" = "$(conduit "$WORK/$scene-1")" ] &&
       h5same "$WORK/$scene-1/fields.h5" "$out/fields.h5"; then
       pass "$scene on $np ranks is bitwise identical to 1 rank"
     else

@@ -38,15 +38,13 @@ static void run(lbm_t *lb, int steps) {
   assert_all_true(rc == SALTO_OK);
 }
 
-/* Reflected over incident amplitude; open == 0: a closed end. relaxation:
- * the convective outlet's pull of its density towards 1, per step. */
-static double reflection(int open, boundary_outlet_t kind, double relaxation) {
+/* Reflected over incident amplitude; open == 0: a closed end. */
+static double reflection(int open, boundary_outlet_t kind) {
   const int n[3] = {NX, 1, 1}, periodic[3] = {0, 1, 1};
   decomp_t d;
   assert_int_equal(decomp_init(&d, MPI_COMM_WORLD, n, periodic), SALTO_OK);
   const lbm_options_t o = {.collide = {.kind = COLLIDE_BGK, .omega = 1.0 / TAU},
-                           .boundary = {.wall = WALL_HALFWAY, .outlet = kind,
-                                        .outlet_relaxation = relaxation},
+                           .boundary = {.wall = WALL_HALFWAY, .outlet = kind},
                            .open_outlet = open};
   lbm_t *lb = NULL;
   assert_int_equal(lbm_create_with(&d, &o, &lb), SALTO_OK);
@@ -74,19 +72,16 @@ static double reflection(int open, boundary_outlet_t kind, double relaxation) {
 
 static void test_outlet_reflections(void **state) {
   (void)state;
-  const double wall = reflection(0, OUTLET_EXTRAPOLATION, 0.0);
-  const double extrapolation = reflection(1, OUTLET_EXTRAPOLATION, 0.0);
-  const double zou_he = reflection(1, OUTLET_ZOU_HE, 0.0);
-  const double convective = reflection(1, OUTLET_CONVECTIVE, 0.0);
-  const double relaxed = reflection(1, OUTLET_CONVECTIVE, 1.2e-3);
-  const double relaxed10 = reflection(1, OUTLET_CONVECTIVE, 1.2e-2);
+  const double wall = reflection(0, OUTLET_EXTRAPOLATION);
+  const double extrapolation = reflection(1, OUTLET_EXTRAPOLATION);
+  const double zou_he = reflection(1, OUTLET_ZOU_HE);
+  const double convective = reflection(1, OUTLET_CONVECTIVE);
   /* A closed end sends the pulse back whole: what comes back from it, over
    * the same path, is the reference that the viscous decay is measured by. */
   mpi_test_print("plane pressure pulse, amplitude back over amplitude in (closed end = 1; "
                  "the closed end itself %.3f of the incident): extrapolation %.4f, "
-                 "Zou-He (density 1) %.4f, convective %.4f, relaxed at 1.2e-3 %.4f, at 1.2e-2 %.4f\n",
-                 wall, extrapolation / wall, zou_he / wall, convective / wall, relaxed / wall,
-                 relaxed10 / wall);
+                 "Zou-He (density 1) %.4f, convective %.4f\n",
+                 wall, extrapolation / wall, zou_he / wall, convective / wall);
   assert_all_true(wall > 0.7 && wall < 1.0);
   /* A fixed pressure is a pressure node: the pulse returns inverted, whole. */
   assert_all_true(fabs(zou_he / wall - 1.0) < 0.05);
