@@ -58,6 +58,7 @@ expect negative_cells "$S/negative_cells.ini:3: grid.cells_y: value -4 is out of
 expect tau_not_above_half "$S/tau_not_above_half.ini:7: time.dt: gives tau - 1/2 = .* not above 1e-06.*" "$(good "$WORK/tau_not_above_half-out" | sed 's/^dt = 0.1 s/dt = 1e-12 s/')"
 expect tau_viscosity_override "command line: fluid.viscosity: gives tau - 1/2 = .* not above 1e-06.* raise time.dt above .* or fluid.viscosity above .* or refine grid.dx below .* m" "$(good "$WORK/tau_viscosity_override-out")" fluid.viscosity=1e-15
 expect mach_above_limit "$S/mach_above_limit.ini:7: time.dt: gives Mach .* above flow.max_mach = 0.3.*" "$(good "$WORK/mach_above_limit-out" | sed 's/^reference_velocity = 1 mm\/s/reference_velocity = 10 mm\/s/')"
+expect initial_vacuum "command line: initial.pressure: gives a lattice density of -29: it must be above 0" "$(good "$WORK/initial_vacuum-out")" initial.pressure=-1
 expect override_unknown "command line: fluid.viscosty: unknown key.*" "$(good "$WORK/override_unknown-out")" fluid.viscosty=1e-6
 expect override_malformed "command line: grid.cells_x: 'many' is not a whole number" "$(good "$WORK/override_malformed-out")" grid.cells_x=many
 expect trt_magic_zero "command line: collision.magic: TRT needs a magic parameter above 0 \(3/16 is usual\)" "$(good "$WORK/trt_magic_zero-out")" collision.operator=trt collision.magic=0
