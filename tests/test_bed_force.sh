@@ -24,12 +24,16 @@ at_rest() { # NAME SCENE PRESSURE_PA DENSITY_EXCESS OVERRIDES...
   local j="$out/summary.json" fx fy fz tau rho
   fx=$(value bed_force_x "$j") fy=$(value bed_force_y "$j") fz=$(value bed_force_z "$j")
   tau=$(value bed_shear_stress "$j") rho=$(value mean_density "$j")
-  # The state stays uniform (round-off of the rest state), so the mean density is 1 + d.
-  if below "$fx" 1e-10 && below "$fy" 1e-10 && below "$fz" 1e-10 && below "$tau" 1e-9 &&
-    awk -v r="$rho" -v d="$d" 'BEGIN { e = r - 1 - d; if (e < 0) e = -e; exit !(e < 1e-12) }'; then
+  # Round-off of the stored populations: some 1e-13 of the 0.5 N in double,
+  # 1e-7 in single precision (build/single/salto).
+  local newton=1e-10 pascal=1e-9 density=1e-12
+  if grep -q '"precision": "single"' "$j"; then newton=1e-6 pascal=1e-5 density=1e-7; fi
+  # The state stays uniform, so the mean density is 1 + d.
+  if below "$fx" $newton && below "$fy" $newton && below "$fz" $newton && below "$tau" $pascal &&
+    awk -v r="$rho" -v d="$d" -v t=$density 'BEGIN { e = r - 1 - d; if (e < 0) e = -e; exit !(e < t) }'; then
     pass "$name: at rest at density $rho, bed force ($fx, $fy, $fz) N, shear $tau Pa"
   else
-    fail "$name: at rest at density $rho (1 + $d), bed force ($fx, $fy, $fz) N, shear $tau Pa (each within 1e-10 N, 1e-9 Pa)"
+    fail "$name: at rest at density $rho (1 + $d), bed force ($fx, $fy, $fz) N, shear $tau Pa (each within $newton N, $pascal Pa)"
   fi
 }
 
