@@ -70,7 +70,19 @@ void boundary_set_inlet_scale(boundary_t *b, double s);
  * restarts. */
 void boundary_take_bed_momentum(boundary_t *b, double *planes);
 
+/* What a fluid at rest at density 1 + 1 gives the bed per step, beyond the
+ * density-1 state that boundary_take_bed_momentum already leaves out: the sum
+ * of 2 w_i c_i over the bed links of each local plane, planes[3 x + a]. A bed
+ * partly buried in the wall and cut by the ends is an open surface, on which
+ * a uniform pressure does not cancel; at rest at density rho the tally is
+ * (rho - 1) times this, to round-off. */
+void boundary_bed_rest(const boundary_t *b, double *planes);
+
 size_t boundary_count(const boundary_t *b);
+
+/* Adds drho w_j to the convective outlet's memory of each population j it
+ * sent: the field's density was shifted by drho (at rest). */
+void boundary_shift_outlet_state(boundary_t *b, double drho);
 
 /* Whether the outlet carries state from step to step (the convective one). */
 int boundary_has_outlet_state(const boundary_t *b);

@@ -30,6 +30,7 @@ struct boundary_s {
   ptrdiff_t sx;
   linkset_t set[2][NSET]; /* [group][kind] */
   double *bed_momentum;   /* owned: 3 per local plane */
+  double *bed_rest;       /* owned: 3 per local plane, the sum of 2 w_i c_i over its bed links */
   double inlet_scale;
 };
 
@@ -196,7 +197,8 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
                    (double)UINT32_MAX / LB_Q);
   }
   b->bed_momentum = calloc(3 * (size_t)fd->nx, sizeof *b->bed_momentum);
-  int rc = b->bed_momentum ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory");
+  b->bed_rest = calloc(3 * (size_t)fd->nx, sizeof *b->bed_rest);
+  int rc = b->bed_momentum && b->bed_rest ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory");
   for (int x = 0; x < fd->nx && !rc; ++x) {
     const int group = (x == 0 || x == fd->nx - 1) ? LINKS_EDGE : LINKS_INNER;
     for (int y = 0; y < fd->ny && !rc; ++y)
@@ -208,6 +210,8 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
           const unsigned char cell = fd->solid[n + fd->off[i]];
           if (cell != CELL_FLUID)
             rc = add_link(b, fd, d, group, kind_set(cell), n, i);
+          for (int a = 0; a < 3 && cell == CELL_BED; ++a)
+            b->bed_rest[3 * x + a] += 2.0 * lb_w[i] * lb_c[i][a];
         }
       }
   }
@@ -226,6 +230,7 @@ void boundary_free(boundary_t **b) {
     for (int k = 0; k < NSET; ++k)
       linkset_free(&(*b)->set[g][k]);
   free((*b)->bed_momentum);
+  free((*b)->bed_rest);
   free(*b);
   *b = NULL;
 }
@@ -259,6 +264,14 @@ void boundary_outlet_state(boundary_t *b, const field_t *fd, double *yz5, int re
   }
 }
 
+void boundary_shift_outlet_state(boundary_t *b, double drho) {
+  for (int g = 0; g < 2; ++g) {
+    linkset_t *s = &b->set[g][SET_OUTLET];
+    for (size_t k = 0; k < s->count && s->previous; ++k)
+      s->previous[k] += drho * lb_w[lb_opp[s->dir[k]]];
+  }
+}
+
 size_t boundary_count(const boundary_t *b) {
   size_t c = 0;
   for (int g = 0; g < 2; ++g)
@@ -275,6 +288,10 @@ void boundary_take_bed_momentum(boundary_t *b, double *planes) {
   }
 }
 
+void boundary_bed_rest(const boundary_t *b, double *planes) {
+  memcpy(planes, b->bed_rest, 3 * (size_t)b->nx * sizeof *planes);
+}
+
 static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd,
                         double *momentum) {
   for (size_t k = 0; k < s->count; ++k) {
@@ -287,10 +304,9 @@ static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd
       const size_t n = s->n[k];
       const int i = s->dir[k];
       /* Momentum exchange: what left along c_i and what came back, less the
-       * rest state's share (the stored populations are already without it),
-       * so that the uniform background pressure of the lattice (which a bed
-       * partly buried in the wall does not balance) exerts no force: the
-       * force is that of the gauge pressure and shear. */
+       * share of the rest state at density 1 (the stored populations are
+       * already without it). The share of any other uniform density is
+       * boundary_bed_rest's, which the caller takes off. */
       double *m = momentum + 3 * ((ptrdiff_t)n / b->sx - 1);
       const double exchanged = out + in;
       for (int a = 0; a < 3; ++a)

@@ -26,6 +26,7 @@ const scene_key_t sim_keys[] = {
     {"grid", "periodic_y", SCENE_BOOL, "", "true", 0, 0, 0, 0, NULL, "periodic along y; otherwise a bounce-back wall half a cell outside"},
     {"grid", "periodic_z", SCENE_BOOL, "", "true", 0, 0, 0, 0, NULL, "periodic along z; otherwise a bounce-back wall half a cell outside"},
     {"fluid", "density", SCENE_REAL, "kg/m3", "1000", 0, INF, 1, 0, NULL, "density"},
+    {"fluid", "hold_density_interval", SCENE_INT, "", "0", 0, COUNT, 0, 0, NULL, "steps between the uniform shifts of every fluid cell's density that bring the fluid's mean density back to the reference (fluid.density), rounded up to an even number: the pressure level, which a velocity inlet and a convective outlet leave free (the start alone compresses the fluid by about u/c); 0: left free"},
     {"fluid", "viscosity", SCENE_REAL, "m2/s", "1.0e-6", 0, INF, 1, 0, NULL, "kinematic viscosity (water at 20 C: 1.0e-6)"},
     {"time", "dt", SCENE_REAL, "s", NULL, 0, INF, 1, 0, NULL, "time step; sets tau and the Mach number"},
     {"time", "duration", SCENE_REAL, "s", NULL, 0, INF, 1, 0, NULL, "simulated time; the step count is rounded up to an even number"},
@@ -39,6 +40,7 @@ const scene_key_t sim_keys[] = {
     {"initial", "velocity_x", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along x"},
     {"initial", "velocity_y", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along y"},
     {"initial", "velocity_z", SCENE_REAL, "m/s", "0", -INF, INF, 0, 0, NULL, "uniform initial velocity along z"},
+    {"initial", "pressure", SCENE_REAL, "Pa", "0", -INF, INF, 0, 0, NULL, "uniform pressure of the initial state above the reference density's (fluid.density): the lattice density starts at 1 + p / (cs^2 fluid.density (dx/dt)^2)"},
     {"initial", "amplitude", SCENE_REAL, "m/s", "0", 0, INF, 0, 0, NULL, "velocity amplitude of the Taylor-Green vortex"},
     {"pipe", "diameter", SCENE_REAL, "m", "0", 0, INF, 0, 0, NULL, "inner diameter of a circular pipe along x, centred in the y-z box; 0: no pipe"},
     {"bed", "layers", SCENE_INT, "", "0", 0, 1000, 0, 0, NULL, "layers of fixed spheres packed on the pipe floor; 0: no packed bed"},
@@ -182,6 +184,7 @@ static int read_steps(const scene_t *s, sim_options_t *o) {
   o->steps = even_up((long)steps);
   o->progress_interval = even_up(scene_int(s, "run.progress_interval"));
   o->check_interval = even_up(scene_int(s, "diagnostics.check_interval"));
+  o->density_hold_interval = even_up(scene_int(s, "fluid.hold_density_interval"));
   return SALTO_OK;
 }
 
@@ -191,6 +194,11 @@ static int read_initial(const scene_t *s, sim_options_t *o) {
   for (int a = 0; a < 3; ++a)
     o->init_velocity[a] = units_velocity_to_lattice(&o->units, scene_real(s, vel[a]));
   o->init_amplitude = units_velocity_to_lattice(&o->units, scene_real(s, "initial.amplitude"));
+  const double c = o->units.dx / o->units.dt;
+  o->init_density = 1.0 + scene_real(s, "initial.pressure") / (LB_CS2 * o->units.density * c * c);
+  if (!(o->init_density > 0.0))
+    return scene_error(s, "initial.pressure", "gives a lattice density of %.6g: it must be above 0",
+                       o->init_density);
   const int cubic = o->n[0] == o->n[1] && o->n[1] == o->n[2];
   const int all_periodic = o->periodic[0] && o->periodic[1] && o->periodic[2];
   if (o->init == INIT_TAYLOR_GREEN && !(cubic && all_periodic))
@@ -268,6 +276,7 @@ static int read_packed_bed(const scene_t *s, sim_options_t *o, int layers) {
   const geometry_box_t box = box_of(o);
   CHECK(geometry_pack_bed(&box, &bed, &o->spheres, &o->nspheres));
   o->bed_top = top;
+  o->bed_period = 2.0 * r;
   return SALTO_OK;
 }
 
