@@ -31,11 +31,25 @@ typedef struct {
   double f[3], t[3];      /* hydrodynamic force and torque of the step, set by the caller */
 } grain_t;
 
+/* The normal restitution of a collision: the same at every speed, or lowered
+ * by the film of fluid the grain pushes out (grain_restitution). */
+typedef enum { GRAIN_RESTITUTION_CONSTANT = 0, GRAIN_RESTITUTION_STOKES = 1 } grain_restitution_t;
+
+/* The force of the film between two surfaces closer than the lattice resolves:
+ * none, or the correction of Nguyen and Ladd 2002 (grain_lubrication). */
+typedef enum { GRAIN_LUBRICATION_NONE = 0, GRAIN_LUBRICATION_NGUYEN_LADD = 1 } grain_lubrication_t;
+
 typedef struct {
-  double restitution;     /* e, normal: 1 elastic (the paper: about 1) */
+  double restitution;     /* e, normal: 1 elastic (the paper: about 1); e_dry with stokes */
   double friction;        /* mu, Coulomb (the paper: 0.8 for glass) */
   double gravity[3];      /* acceleration */
   double fluid_density;   /* buoyancy: the body force is (density - fluid_density) V g */
+  double viscosity;       /* dynamic, of the fluid: the Stokes number and the lubrication */
+  grain_restitution_t restitution_model;
+  double stokes_scale;    /* St_e of e = e_dry exp(-St_e / St) (Legendre et al. 2006: 35) */
+  grain_lubrication_t lubrication;
+  double lubrication_range; /* h_c: the lattice resolves the film wider than this */
+  double roughness;       /* h_min: the force is that of this gap at any narrower one */
 } grain_params_t;
 
 /* What a grain can hit besides other grains; every pointer is borrowed. */
@@ -46,14 +60,19 @@ typedef struct {
   double pipe_axis[2];    /* (y, z) of its axis */
   double period_x;        /* periodic length along x (nearest image); 0: not periodic */
   double gap;             /* surfaces are in contact this far apart (0: touching) */
+  double box[3];          /* the box's size: its sides are the planes x_a = 0 and x_a = box[a] */
+  int closed[3][2];       /* 1: the side at 0 ([a][0]) or at box[a] ([a][1]) is a plane the
+                             grains collide with (as with the bed) */
 } grain_world_t;
 
 /* The world of a geometry box: the pipe of diameter box->pipe_diameter centred
- * in the y-z box (as geometry.c places it), x periodic if the box is. */
+ * in the y-z box (as geometry.c places it), x periodic if the box is; its
+ * sides are open (the caller closes those that are walls). */
 grain_world_t grain_world_from_box(const geometry_box_t *box, const geometry_sphere_t *spheres,
                                    int nspheres);
 
-enum { GRAIN_PARTNER_GRAIN = 0, GRAIN_PARTNER_SPHERE = 1, GRAIN_PARTNER_WALL = 2 };
+enum { GRAIN_PARTNER_GRAIN = 0, GRAIN_PARTNER_SPHERE = 1, GRAIN_PARTNER_WALL = 2,
+       GRAIN_PARTNER_SIDE = 3 /* a closed side of the box */ };
 
 /* One contact that carried an impulse, seen from grain grain_id (a contact
  * between two grains is reported twice, once from each). */
@@ -61,7 +80,8 @@ typedef struct {
   long grain_id;
   int partner_kind;       /* GRAIN_PARTNER_* */
   int resting;            /* 1: slower than the step's forces, made inelastic (grain_step) */
-  long partner;           /* grain: its id; sphere: index in world->spheres; wall: 0 */
+  long partner;           /* grain: its id; sphere: index in world->spheres; wall: 0;
+                             side: 2 a + (0 at x_a = 0, 1 at x_a = box[a]) */
   double normal[3];       /* unit, from the partner into this grain, at the time of impact */
   double impulse[3];      /* J on this grain: normal and friction */
   /* This grain's velocities before and after all the contacts of the step
@@ -79,17 +99,46 @@ double grain_inertia(const grain_t *g);  /* 2/5 m r^2, solid sphere */
  * the stored half-step velocities (a diagnostic, exact only without forces). */
 double grain_energy(const grain_t *g, int n, const grain_params_t *p);
 
+/* The Stokes number of an approach at normal speed vn of the effective mass m
+ * and radius a (a1 a2 / (a1 + a2) for two spheres, a for a sphere on a wall):
+ * St = m vn / (6 pi mu a^2), = (rho_p / rho_f) Re / 9 on a wall. */
+double grain_stokes_number(double m, double a, double vn, double mu);
+
+/* The normal restitution at Stokes number st: p->restitution for constant;
+ * for stokes, e_dry exp(-St_e / St) (Legendre et al. 2006, the fit of the
+ * measurements of Gondret et al. 2002 and Joseph et al. 2001: no rebound
+ * below St of about 10, e_dry as St grows). */
+double grain_restitution(const grain_params_t *p, double st);
+
+/* The lubrication correction at gap h between surfaces of effective radius a:
+ * the force on a grain is -k v_n n, v_n the normal velocity of its surface
+ * relative to the partner's (negative approaching) and n from the partner,
+ * with k = 6 pi mu a^2 (1/max(h, h_min) - 1/h_c) for h < h_c, 0 beyond (Nguyen
+ * and Ladd 2002; Brandle de Motta et al. 2013): the part of the film's force
+ * the lattice misses below a cell. 0 without lubrication. */
+double grain_lubrication(const grain_params_t *p, double a, double h);
+
 /* Starts the leap-frog: takes v, w as the velocities at t_0 and moves them
  * back half a kick, v(-dt/2) = v(0) - a(0) dt/2, with a(0) from f, t and the
  * body force (contact forces ignored: start a resting grain with v = w = 0). */
 void grain_start(grain_t *g, int n, const grain_params_t *p, double dt);
 
+/* The velocities at the time level of x, v(t_n) = v(t_n - dt/2) + a dt/2,
+ * with the force f the grain holds (the last step's) and the body force: the
+ * release velocity right after grain_start, to second order after a step. */
+void grain_synchronised(const grain_t *g, const grain_params_t *p, double dt, double v[3],
+                        double w[3]);
+
 /* One leap-frog step of all the grains (time levels above):
- *  1. kick: v += (f + body force)/m dt, w += t/I dt;
+ *  1. kick: v += (f + body force)/m dt, w += t/I dt; with lubrication, then
+ *     each pair closer than h_c (at x(t)) gets the impulse of its force
+ *     over dt, implicit in the normal velocity (g_n -> g_n / (1 + k dt / m_n)),
+ *     so that it slows an approach and never reverses it;
  *  2. drift: x += v dt;
  *  3. contacts: every pair whose straight drift brought it into contact
- *     (grain-grain, grain-sphere, grain-wall) gets an impulse at the time of
- *     impact, solved for all contacts together (see grain.c); a contact slower
+ *     (grain-grain, grain-sphere, grain-wall, grain-side) gets an impulse at the
+ *     time of impact, solved for all contacts together (see grain.c), with
+ *     the restitution of grain_restitution at the approach; a contact slower
  *     than twice the velocity the step's forces give is resting and inelastic;
  *  4. each grain's position is corrected for the time it moved after the
  *     impact with the new velocity, then any overlap left is projected out

@@ -29,7 +29,7 @@
  *     J_t = -mu J_n g_t / |g_t|   otherwise                (sliding, Coulomb)
  * The sliding test is |g_t| > (7/2)(1 + e) mu |g_n| for spheres. Grain a gets
  * J, dv = J/m_a, dw = (-r_a n) x J / I_a (the contact point is x_a - r_a n);
- * grain b gets -J at x_b + r_b n. A fixed sphere or the wall has infinite mass
+ * grain b gets -J at x_b + r_b n. A fixed sphere, the wall or a side has infinite mass
  * (1/m = 1/I = 0). For a lone contact this is the formula above, exactly; the
  * contacts of a step are solved together by projected Gauss-Seidel on the
  * accumulated impulses (Moreau 1988; Jean 1999): each contact in turn gets the
@@ -37,6 +37,24 @@
  * with the accumulated normal impulse kept >= 0 and the friction inside the
  * cone |J_t| <= mu J_n, sweeping until nothing changes. One contact converges
  * in one sweep (the normal and tangential impulses do not couple for spheres).
+ *
+ * Restitution in water. A grain that pushes the fluid out of the gap loses
+ * energy to it; the rebound falls with the Stokes number of the approach,
+ * St = m_n |g_n| / (6 pi mu a_eff^2), as e = e_dry exp(-St_e / St) with
+ * St_e = 35 (Legendre et al. 2006; Gondret et al. 2002 measured no rebound
+ * below St of about 10). With restitution_model = stokes the target of an
+ * approaching contact is -e(St) g_n.
+ *
+ * Lubrication. The lattice resolves the film under a grain down to a cell or
+ * so; below it the force of the film, 6 pi mu a^2 v_n / h for h << a, is
+ * missed. The correction of Nguyen and Ladd 2002 (also Brandle de Motta et
+ * al. 2013) adds the difference, F = -6 pi mu a_eff^2 (1/h - 1/h_c) v_n, for
+ * gaps h < h_c, with h held at h_min or above (the roughness: the force would
+ * otherwise stop the grain before it touches). It is stiff (k dt / m grows
+ * as 1/h), so the step takes it implicitly on the relative normal velocity
+ * after the kick: g_n' = g_n / (1 + k dt / m_n), the impulse m_n (g_n' - g_n)
+ * along n, equal and opposite on the two bodies. Pairs in the order of the
+ * contacts, each from the velocities the previous ones left.
  *
  * Resting contact. A grain lying on the bed gains v = a dt towards it in every
  * kick; bouncing that back with e > 0 would make it jitter at the scale a dt^2
@@ -59,7 +77,8 @@
  * is left (bounded; fixed obstacles come after grains within each sweep).
  *
  * Order. Everything runs over the grains sorted by id, and for each grain its
- * partners by kind (grains of larger id, fixed spheres by index, the wall):
+ * partners by kind (grains of larger id, fixed spheres by index, the wall,
+ * the closed sides of the box by axis, lower first):
  * the floating-point sums do not depend on the order of the array. */
 #include "grain.h"
 
@@ -139,12 +158,41 @@ void grain_start(grain_t *g, int n, const grain_params_t *p, double dt) {
   }
 }
 
+double grain_stokes_number(double m, double a, double vn, double mu) {
+  return m * vn / (6.0 * M_PI * mu * a * a);
+}
+
+double grain_restitution(const grain_params_t *p, double st) {
+  if (p->restitution_model == GRAIN_RESTITUTION_CONSTANT)
+    return p->restitution;
+  return p->restitution * exp(-p->stokes_scale / st);
+}
+
+double grain_lubrication(const grain_params_t *p, double a, double h) {
+  if (p->lubrication == GRAIN_LUBRICATION_NONE || h >= p->lubrication_range)
+    return 0.0;
+  return 6.0 * M_PI * p->viscosity * a * a * (1.0 / fmax(h, p->roughness) -
+                                              1.0 / p->lubrication_range);
+}
+
+void grain_synchronised(const grain_t *g, const grain_params_t *p, double dt, double v[3],
+                        double w[3]) {
+  double a[3];
+  body_acceleration(g, p, a);
+  const double m = grain_mass(g), I = grain_inertia(g);
+  for (int k = 0; k < 3; ++k) {
+    v[k] = g->v[k] + 0.5 * dt * (g->f[k] / m + a[k]);
+    w[k] = g->w[k] + 0.5 * dt * g->t[k] / I;
+  }
+}
+
 grain_world_t grain_world_from_box(const geometry_box_t *box, const geometry_sphere_t *spheres,
                                    int nspheres) {
   return (grain_world_t){.spheres = spheres, .nspheres = nspheres,
                          .pipe_radius = 0.5 * box->pipe_diameter,
                          .pipe_axis = {0.5 * box->n[1], 0.5 * box->n[2]},
-                         .period_x = box->periodic[0] ? (double)box->n[0] : 0.0};
+                         .period_x = box->periodic[0] ? (double)box->n[0] : 0.0,
+                         .box = {box->n[0], box->n[1], box->n[2]}};
 }
 
 void grain_wrap(grain_t *g, int n, const grain_world_t *world) {
@@ -167,6 +215,14 @@ typedef struct {
   double r, im, iI;        /* radius, 1/m, 1/I */
   double kick;             /* |a| dt of the step */
 } body_t;
+
+/* The sides of the box: distance of centre x from side (a, s), along its
+ * inward normal (+1 at x_a = 0, -1 at x_a = box[a]). */
+static double side_distance(const grain_world_t *world, int a, int s, const double x[3]) {
+  return s ? world->box[a] - x[a] : x[a];
+}
+
+static double side_normal(int s) { return s ? -1.0 : 1.0; }
 
 typedef struct {
   int a, b;                /* bodies (b < 0: immovable partner) */
@@ -220,6 +276,16 @@ static double image_x(const grain_world_t *world, double d) {
   return d;
 }
 
+/* Unit vector along v; a fixed direction (+z) when v vanishes (coincident centres). */
+static void normalise(const double v[3], double n[3]) {
+  const double len = sqrt(dot3(v, v));
+  if (len > 0)
+    for (int k = 0; k < 3; ++k)
+      n[k] = v[k] / len;
+  else
+    n[0] = n[1] = 0.0, n[2] = 1.0;
+}
+
 /* Kick (leap-frog half-step velocities) of one grain into its body. */
 static void kick(const grain_t *g, const grain_params_t *p, double dt, body_t *b) {
   double a[3];
@@ -234,13 +300,81 @@ static void kick(const grain_t *g, const grain_params_t *p, double dt, body_t *b
     b->wk[k] = g->w[k] + g->t[k] * b->iI * dt;
   }
   b->kick = sqrt(dot3(a, a)) * dt;
+}
+
+/* The drift with the kicked velocities, which the contacts then start from. */
+static void drift(body_t *b, double dt) {
+  for (int k = 0; k < 3; ++k)
+    b->x[k] = b->x0[k] + b->vk[k] * dt;
   memcpy(b->v, b->vk, sizeof b->v);
   memcpy(b->w, b->wk, sizeof b->w);
 }
 
-static void drift(body_t *b, double dt) {
+/* ---- lubrication (after the kick, on the velocities the drift uses) ---- */
+
+/* The implicit impulse of coefficient k on the normal velocity of a and its
+ * partner b (b < 0: immovable), n from b into a. */
+static void lubricate_pair(body_t *bd, int a, int b, const double n[3], double k, double dt) {
+  if (k <= 0)
+    return;
+  const double imb = b >= 0 ? bd[b].im : 0.0, mn = 1.0 / (bd[a].im + imb);
+  double gn = dot3(bd[a].vk, n);
+  if (b >= 0)
+    gn -= dot3(bd[b].vk, n);
+  const double j = -k * dt * gn / (1.0 + k * dt / mn); /* = m_n (g_n' - g_n) */
+  axpy3(j * bd[a].im, n, bd[a].vk);
+  if (b >= 0)
+    axpy3(-j * imb, n, bd[b].vk);
+}
+
+/* Gap and normal (from the partner) at x(t) of a and a sphere of radius rb at
+ * centre cb; returns the gap. */
+static double sphere_gap(const grain_world_t *world, const body_t *A, const double cb[3],
+                         double rb, double n[3]) {
+  double d[3];
   for (int k = 0; k < 3; ++k)
-    b->x[k] = b->x0[k] + b->vk[k] * dt;
+    d[k] = A->x0[k] - cb[k];
+  d[0] = image_x(world, d[0]);
+  normalise(d, n);
+  return sqrt(dot3(d, d)) - A->r - rb;
+}
+
+static void lubricate_grain(body_t *bd, int a, const int *order, int i, int n,
+                            const grain_world_t *world, const grain_params_t *p, double dt) {
+  body_t *A = &bd[a];
+  double nv[3];
+  for (int j = i + 1; j < n; ++j) {
+    const body_t *B = &bd[order[j]];
+    const double h = sphere_gap(world, A, B->x0, B->r, nv);
+    lubricate_pair(bd, a, order[j], nv, grain_lubrication(p, A->r * B->r / (A->r + B->r), h), dt);
+  }
+  for (int s = 0; s < world->nspheres; ++s) {
+    const geometry_sphere_t *sp = &world->spheres[s];
+    const double h = sphere_gap(world, A, sp->c, sp->r, nv);
+    lubricate_pair(bd, a, -1, nv, grain_lubrication(p, A->r * sp->r / (A->r + sp->r), h), dt);
+  }
+  if (world->pipe_radius > 0) {
+    const double py = A->x0[1] - world->pipe_axis[0], pz = A->x0[2] - world->pipe_axis[1];
+    const double inward[3] = {0.0, -py, -pz};
+    normalise(inward, nv);
+    const double h = world->pipe_radius - A->r - hypot(py, pz);
+    lubricate_pair(bd, a, -1, nv, grain_lubrication(p, A->r, h), dt);
+  }
+  for (int ax = 0; ax < 3; ++ax)
+    for (int s = 0; s < 2; ++s)
+      if (world->closed[ax][s]) {
+        double side[3] = {0.0, 0.0, 0.0};
+        side[ax] = side_normal(s);
+        const double h = side_distance(world, ax, s, A->x0) - A->r;
+        lubricate_pair(bd, a, -1, side, grain_lubrication(p, A->r, h), dt);
+      }
+}
+
+/* Every pair within the range, in the order of the contacts. */
+static void lubricate(body_t *bd, const int *order, int n, const grain_world_t *world,
+                      const grain_params_t *p, double dt) {
+  for (int i = 0; i < n; ++i)
+    lubricate_grain(bd, order[i], order, i, n, world, p, dt);
 }
 
 /* Time of impact of two spheres with relative position d0 and velocity u at
@@ -278,16 +412,6 @@ static int impact_inside(const double p0[2], const double u[2], double Rw, doubl
   return *s < dt;
 }
 
-/* Unit vector along v; a fixed direction (+z) when v vanishes (coincident centres). */
-static void normalise(const double v[3], double n[3]) {
-  const double len = sqrt(dot3(v, v));
-  if (len > 0)
-    for (int k = 0; k < 3; ++k)
-      n[k] = v[k] / len;
-  else
-    n[0] = n[1] = 0.0, n[2] = 1.0;
-}
-
 static int contact_push(contact_list_t *l, const contact_t *c) {
   if (l->n == l->cap) {
     const int cap = l->cap ? 2 * l->cap : 16;
@@ -300,9 +424,10 @@ static int contact_push(contact_list_t *l, const contact_t *c) {
   return SALTO_OK;
 }
 
-/* Fills what a contact needs once its bodies, normal and impact time are set. */
+/* Fills what a contact needs once its bodies, normal and impact time are set;
+ * a: the effective radius (the Stokes number's). */
 static void contact_setup(const body_t *bd, const grain_params_t *p, double dt, double s,
-                          contact_t *c) {
+                          double a, contact_t *c) {
   const body_t *A = &bd[c->a], *B = c->b >= 0 ? &bd[c->b] : NULL;
   const double imb = B ? B->im : 0.0, rb2iI = B ? B->r * B->r * B->iI : 0.0;
   c->tau = dt - s;
@@ -314,7 +439,10 @@ static void contact_setup(const body_t *bd, const grain_params_t *p, double dt, 
   const double gn = dot3(u, c->n); /* rotation has no normal component */
   const double rest = REST_FACTOR * (A->kick + (B ? B->kick : 0.0));
   c->resting = -gn < rest;
-  c->target = gn < 0 ? -(c->resting ? 0.0 : p->restitution) * gn : 0.0;
+  const double e = c->resting || gn >= 0
+                       ? 0.0
+                       : grain_restitution(p, grain_stokes_number(c->mn, a, -gn, p->viscosity));
+  c->target = -e * gn;
   c->jn = 0.0;
   c->jt[0] = c->jt[1] = c->jt[2] = 0.0;
 }
@@ -333,7 +461,7 @@ static int detect_grain(const body_t *bd, int a, int b, long idb, const grain_wo
   double d[3] = {d0[0], d0[1], d0[2]};
   axpy3(s, u, d);
   normalise(d, c.n);
-  contact_setup(bd, p, dt, s, &c);
+  contact_setup(bd, p, dt, s, bd[a].r * bd[b].r / (bd[a].r + bd[b].r), &c);
   return contact_push(l, &c);
 }
 
@@ -350,7 +478,7 @@ static int detect_sphere(const body_t *bd, int a, int i, const grain_world_t *wo
   double d[3] = {d0[0], d0[1], d0[2]};
   axpy3(s, bd[a].vk, d);
   normalise(d, c.n);
-  contact_setup(bd, p, dt, s, &c);
+  contact_setup(bd, p, dt, s, bd[a].r * sp->r / (bd[a].r + sp->r), &c);
   return contact_push(l, &c);
 }
 
@@ -367,8 +495,29 @@ static int detect_wall(const body_t *bd, int a, const grain_world_t *world, cons
   contact_t c = {.a = a, .b = -1, .kind = GRAIN_PARTNER_WALL, .partner = 0};
   const double inward[3] = {0.0, -(p0[0] + u[0] * s), -(p0[1] + u[1] * s)};
   normalise(inward, c.n);
-  contact_setup(bd, p, dt, s, &c);
+  contact_setup(bd, p, dt, s, bd[a].r, &c);
   return contact_push(l, &c);
+}
+
+/* The closed sides of the box: planes, reached at s = (d0 - R) / (-u). */
+static int detect_sides(const body_t *bd, int a, const grain_world_t *world,
+                        const grain_params_t *p, double dt, contact_list_t *l) {
+  const double R = bd[a].r + world->gap;
+  for (int ax = 0; ax < 3; ++ax)
+    for (int side = 0; side < 2; ++side) {
+      if (!world->closed[ax][side])
+        continue;
+      const double d0 = side_distance(world, ax, side, bd[a].x0);
+      const double u = side_normal(side) * bd[a].vk[ax]; /* the rate d grows */
+      double s = 0.0;
+      if (d0 > R && (u >= 0 || (s = (d0 - R) / -u) >= dt))
+        continue;
+      contact_t c = {.a = a, .b = -1, .kind = GRAIN_PARTNER_SIDE, .partner = 2 * ax + side};
+      c.n[ax] = side_normal(side);
+      contact_setup(bd, p, dt, s, bd[a].r, &c);
+      CHECK(contact_push(l, &c));
+    }
+  return SALTO_OK;
 }
 
 /* Every contact of the step, in the order of grain id, partner kind, partner index. */
@@ -382,6 +531,7 @@ static int detect_contacts(const body_t *bd, const grain_t *g, const int *order,
     for (int s = 0; s < world->nspheres; ++s)
       CHECK(detect_sphere(bd, a, s, world, p, dt, l));
     CHECK(detect_wall(bd, a, world, p, dt, l));
+    CHECK(detect_sides(bd, a, world, p, dt, l));
   }
   return SALTO_OK;
 }
@@ -523,6 +673,20 @@ static int project_wall(body_t *bd, int a, const grain_world_t *world) {
   return 1;
 }
 
+static int project_sides(body_t *bd, int a, const grain_world_t *world) {
+  const double R = bd[a].r + world->gap;
+  int moved = 0;
+  for (int ax = 0; ax < 3; ++ax)
+    for (int side = 0; side < 2; ++side) {
+      const double overlap = R - side_distance(world, ax, side, bd[a].x);
+      if (world->closed[ax][side] && overlap > GUARD_TOL * R) {
+        bd[a].x[ax] += side_normal(side) * overlap;
+        moved = 1;
+      }
+    }
+  return moved;
+}
+
 /* Sweeps of projections until no overlap is left (or the sweeps run out). */
 static void project_overlaps(body_t *bd, const int *order, int n, const grain_world_t *world) {
   for (int sweep = 0; sweep < GUARD_MAX_SWEEPS; ++sweep) {
@@ -534,6 +698,7 @@ static void project_overlaps(body_t *bd, const int *order, int n, const grain_wo
       for (int s = 0; s < world->nspheres; ++s)
         moved |= project_sphere(bd, a, &world->spheres[s], world);
       moved |= project_wall(bd, a, world);
+      moved |= project_sides(bd, a, world);
     }
     if (!moved)
       break;
@@ -573,10 +738,12 @@ static int step_bodies(grain_t *g, int n, int *order, body_t *bd, contact_list_t
                        const grain_world_t *world, const grain_params_t *p, double dt,
                        grain_contact_log_fn log, void *log_ctx) {
   CHECK(sort_by_id(g, n, order));
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; ++i)
     kick(&g[i], p, dt, &bd[i]);
+  if (p->lubrication != GRAIN_LUBRICATION_NONE)
+    lubricate(bd, order, n, world, p, dt);
+  for (int i = 0; i < n; ++i)
     drift(&bd[i], dt);
-  }
   CHECK(detect_contacts(bd, g, order, n, world, p, dt, l));
   solve_contacts(bd, l, p->friction);
   correct_positions(bd, l);

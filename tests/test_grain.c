@@ -573,6 +573,167 @@ static void test_wrap_and_world(void **state) {
   assert_all_true(g[1].x[0] == 0.5 && g[0].x[0] == 63.75);
 }
 
+/* ---- 11. the leap-frog's velocity at the positions' time ---- */
+
+static void test_synchronised(void **state) {
+  (void)state;
+  const double v0[3] = {0.1, -0.2, 0.3}, dt = 2.0;
+  grain_t g = make_grain(1, 1.5, 2.5, (double[3]){0, 0, 0}, v0);
+  g.f[0] = 0.04; /* a force held over the step, as the coupling holds it */
+  const grain_params_t p = params(1.0, 0.8, -1e-3, 1.0);
+  const grain_world_t w = {0};
+  grain_start(&g, 1, &p, dt);
+  double v[3], om[3];
+  grain_synchronised(&g, &p, dt, v, om);
+  mpi_test_print("synchronised at the release: v %.17g %.17g %.17g (half step: %.17g)\n", v[0],
+                 v[1], v[2], g.v[2]);
+  for (int k = 0; k < 3; ++k)
+    assert_all_true(fabs(v[k] - v0[k]) < 1e-16 && om[k] == 0.0);
+  assert_all_true(fabs(g.v[2] - v0[2]) > 1e-4); /* the stored one is half a kick back */
+  /* After 10 steps of a constant force: v0 + a t, exact for the leap-frog. */
+  for (int s = 0; s < 10; ++s)
+    step_ok(&g, 1, &w, &p, dt, NULL);
+  grain_synchronised(&g, &p, dt, v, om);
+  const double ax = g.f[0] / grain_mass(&g), az = (1.0 - 1.0 / 2.5) * -1e-3;
+  assert_all_true(fabs(v[0] - (v0[0] + 10 * dt * ax)) < 1e-15);
+  assert_all_true(fabs(v[2] - (v0[2] + 10 * dt * az)) < 1e-15);
+}
+
+/* ---- 12. the closed sides of a box ---- */
+
+/* A box 20 x 30 x 40 closed on x and z, open on y. */
+static grain_world_t side_box(void) {
+  grain_world_t w = {.box = {20.0, 30.0, 40.0}};
+  w.closed[0][0] = w.closed[0][1] = w.closed[2][0] = w.closed[2][1] = 1;
+  return w;
+}
+
+static void test_box_sides(void **state) {
+  (void)state;
+  const grain_world_t w = side_box();
+  const double r = 2.0, dt = 1.0;
+  const grain_params_t p = params(0.8, 0.8, 0.0, 0.0);
+  /* Down to the floor at z = 0 (centre at r), head-on: -e v_n, event-driven. */
+  grain_t g = make_grain(1, r, 2.5, (double[3]){10, 15, 2.3}, (double[3]){0, 0, -0.5});
+  log_t l = {0};
+  step_ok(&g, 1, &w, &p, dt, &l);
+  const double s = 0.3 / 0.5, z1 = r + 0.8 * 0.5 * (dt - s);
+  mpi_test_print("floor: v_z %.17g, z %.15g (exact %.15g), partner %ld\n", g.v[2], g.x[2], z1,
+                 l.n ? l.c[0].partner : -1L);
+  assert_all_true(l.n == 1 && l.c[0].partner_kind == GRAIN_PARTNER_SIDE && l.c[0].partner == 4);
+  assert_all_true(l.c[0].normal[2] == 1.0 && fabs(g.v[2] - 0.4) < 1e-15 &&
+                  fabs(g.x[2] - z1) < 1e-14);
+  /* Into the upper x side: partner 1, normal -x, no overlap left. */
+  grain_t h = make_grain(2, r, 2.5, (double[3]){17.5, 15, 20}, (double[3]){1.5, 0, 0});
+  l = (log_t){0};
+  step_ok(&h, 1, &w, &p, dt, &l);
+  assert_all_true(l.n == 1 && l.c[0].partner == 1 && l.c[0].normal[0] == -1.0);
+  assert_all_true(h.v[0] < 0 && h.x[0] <= 20.0 - r);
+  /* The open sides (y) let it through: no contact. */
+  grain_t k = make_grain(3, r, 2.5, (double[3]){10, 29.0, 20}, (double[3]){0, 1.5, 0});
+  l = (log_t){0};
+  step_ok(&k, 1, &w, &p, dt, &l);
+  assert_all_true(l.n == 0 && k.x[1] == 30.5);
+}
+
+/* ---- 13. restitution in water: the Stokes number ---- */
+
+static void test_stokes_restitution(void **state) {
+  (void)state;
+  grain_params_t p = params(0.9, 0.8, 0.0, 0.0);
+  p.restitution_model = GRAIN_RESTITUTION_STOKES;
+  p.stokes_scale = 35.0;
+  /* St = (rho_p / rho_f) Re / 9 on a wall: a 3 mm glass sphere at 0.1 m/s in water. */
+  const double a = 3e-3, v = 0.1, mu = 1e-3, rho_p = 2540, rho_f = 1000;
+  const double m = rho_p * 4.0 / 3.0 * M_PI * a * a * a, re = rho_f * v * 2 * a / mu;
+  const double st = grain_stokes_number(m, a, v, mu);
+  mpi_test_print("St %.10g, (rho_p / rho_f) Re / 9 = %.10g\n", st, rho_p / rho_f * re / 9);
+  assert_all_true(fabs(st - rho_p / rho_f * re / 9) < 1e-12 * st);
+  assert_all_true(fabs(grain_restitution(&p, 35.0) - 0.9 * exp(-1.0)) < 1e-16);
+  assert_all_true(fabs(grain_restitution(&p, 1e12) - 0.9) < 1e-10); /* St -> inf: e_dry */
+  assert_all_true(grain_restitution(&p, 5.0) < 1e-3);              /* no rebound below ~10 */
+  assert_all_true(grain_restitution(&p, 20.0) < grain_restitution(&p, 40.0));
+  p.restitution_model = GRAIN_RESTITUTION_CONSTANT;
+  assert_all_true(grain_restitution(&p, 5.0) == 0.9);
+  /* In a step, on the floor of a box: the viscosity that makes St = 70 and 5. */
+  p.restitution_model = GRAIN_RESTITUTION_STOKES;
+  const grain_world_t w = side_box();
+  const double sts[2] = {70.0, 5.0};
+  for (int q = 0; q < 2; ++q) {
+    grain_t g = make_grain(1, 2.0, 2.5, (double[3]){10, 15, 2.3}, (double[3]){0, 0, -0.5});
+    p.viscosity = grain_mass(&g) * 0.5 / (6.0 * M_PI * 4.0 * sts[q]);
+    log_t l = {0};
+    step_ok(&g, 1, &w, &p, 1.0, &l);
+    const double ratio = l.c[0].v_after[2] / l.c[0].v_before[2];
+    mpi_test_print("floor at St %g: v_n ratio %.17g (0.9 exp(-35/St) = %.17g)\n", sts[q], ratio,
+                   0.9 * exp(-35.0 / sts[q]));
+    assert_all_true(l.n == 1 && fabs(ratio + 0.9 * exp(-35.0 / sts[q])) < 1e-14);
+  }
+}
+
+/* ---- 14. lubrication below a cell ---- */
+
+static grain_params_t lubricated(double mu) {
+  grain_params_t p = params(1.0, 0.8, 0.0, 0.0);
+  p.lubrication = GRAIN_LUBRICATION_NGUYEN_LADD;
+  p.viscosity = mu;
+  p.lubrication_range = 1.0;
+  p.roughness = 0.01;
+  return p;
+}
+
+static void test_lubrication_force(void **state) {
+  (void)state;
+  const double mu = 0.02, a = 2.0;
+  grain_params_t p = lubricated(mu);
+  const double k = grain_lubrication(&p, a, 0.25);
+  assert_all_true(fabs(k - 6.0 * M_PI * mu * a * a * (4.0 - 1.0)) < 1e-14 * k);
+  assert_all_true(grain_lubrication(&p, a, 1.0) == 0.0 && grain_lubrication(&p, a, 3.0) == 0.0);
+  assert_all_true(grain_lubrication(&p, a, 1e-4) == grain_lubrication(&p, a, 0.01)); /* roughness */
+  p.lubrication = GRAIN_LUBRICATION_NONE;
+  assert_all_true(grain_lubrication(&p, a, 0.25) == 0.0);
+  /* A grain 0.25 above the floor approaching it: pushed back (+z), by the
+   * implicit impulse, the velocity kept downwards. */
+  p = lubricated(mu);
+  const grain_world_t w = side_box();
+  grain_t g = make_grain(1, a, 2.5, (double[3]){10, 15, a + 0.25}, (double[3]){0, 0, -0.01});
+  const double m = grain_mass(&g), dt = 1.0;
+  step_ok(&g, 1, &w, &p, dt, NULL);
+  const double expect = -0.01 / (1.0 + k * dt / m);
+  mpi_test_print("lubrication on the floor: v_z -0.01 -> %.17g (expected %.17g, k dt / m %.3g)\n",
+                 g.v[2], expect, k * dt / m);
+  assert_all_true(g.v[2] > -0.01 && g.v[2] < 0.0 && fabs(g.v[2] - expect) < 1e-17);
+  /* Beyond the range: nothing. */
+  grain_t h = make_grain(1, a, 2.5, (double[3]){10, 15, a + 1.5}, (double[3]){0, 0, -0.01});
+  step_ok(&h, 1, &w, &p, dt, NULL);
+  assert_all_true(h.v[2] == -0.01);
+}
+
+/* Head-on between two grains, stiff (k dt / m_n about 100): the approach is
+ * slowed, not reversed; momentum kept, energy lost. */
+static void test_lubrication_head_on(void **state) {
+  (void)state;
+  const grain_world_t w = {0};
+  grain_t g[2] = {make_grain(1, 1.0, 1.0, (double[3]){0, 0, 0}, (double[3]){0.001, 0, 0}),
+                  make_grain(2, 1.5, 2.0, (double[3]){2.6, 0, 0}, (double[3]){-0.002, 0, 0})};
+  const double ma = grain_mass(&g[0]), mb = grain_mass(&g[1]), mn = ma * mb / (ma + mb);
+  const double a = 1.0 * 1.5 / 2.5, h = 0.1;
+  grain_params_t p = lubricated(1.0);
+  p.viscosity = 100.0 * mn / (6.0 * M_PI * a * a * (1.0 / h - 1.0)); /* k dt / m_n = 100 */
+  double P0[3], P1[3];
+  momentum(g, 2, P0);
+  const double E0 = grain_energy(g, 2, &p), gn0 = g[0].v[0] - g[1].v[0];
+  log_t l = {0};
+  step_ok(g, 2, &w, &p, 1.0, &l);
+  momentum(g, 2, P1);
+  const double E1 = grain_energy(g, 2, &p), gn1 = g[0].v[0] - g[1].v[0];
+  mpi_test_print("lubricated head-on: g_n %.6g -> %.6g (1/101: %.6g), dP %.1e, E %.6g -> %.6g\n",
+                 gn0, gn1, gn0 / 101.0, fabs(P1[0] - P0[0]), E0, E1);
+  /* a is behind b along x: the approach is gn > 0 and stays so. */
+  assert_all_true(l.n == 0 && gn1 > 0 && fabs(gn1 - gn0 / 101.0) < 1e-12 * gn0);
+  assert_all_true(fabs(P1[0] - P0[0]) < 1e-15 * (ma + mb) && E1 < E0);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_free_fall),         cmocka_unit_test(test_buoyancy),
     cmocka_unit_test(test_head_on),           cmocka_unit_test(test_oblique_pair),
@@ -580,7 +741,9 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_oblique_obstacles), cmocka_unit_test(test_wall_restitution),
     cmocka_unit_test(test_no_overlap),        cmocka_unit_test(test_resting),
     cmocka_unit_test(test_determinism),       cmocka_unit_test(test_duplicate_ids),
-    cmocka_unit_test(test_wrap_and_world),
+    cmocka_unit_test(test_wrap_and_world),    cmocka_unit_test(test_synchronised),
+    cmocka_unit_test(test_box_sides),         cmocka_unit_test(test_stokes_restitution),
+    cmocka_unit_test(test_lubrication_force), cmocka_unit_test(test_lubrication_head_on),
 };
 
 MPI_TEST_MAIN("grain", tests)
