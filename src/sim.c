@@ -130,8 +130,10 @@ static int create_grains(sim_t *s) {
     box.periodic[a] = o->periodic[a];
   }
   s->grain_options = o->coupling;
-  s->grain_options.world = grain_world_from_box(&box, o->spheres, o->nspheres);
-  s->grain_options.world.gap = o->contact_gap;
+  grain_world_t *w = &s->grain_options.world;
+  *w = grain_world_from_box(&box, o->spheres, o->nspheres);
+  w->gap = o->contact_gap;
+  memcpy(w->closed, o->coupling.world.closed, sizeof w->closed); /* sim_grains.c's */
   CHECK(coupling_create(s->lb, &s->grain_options, o->grains, o->ngrains, s->step, &s->grains));
   if (s->rank != 0)
     return SALTO_OK;

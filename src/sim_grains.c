@@ -18,9 +18,11 @@
  * fraction of a cell and the force jumps by tens of percent. */
 static const double MIN_RADIUS = 2.0;
 
-/* A drag coefficient below any sphere's at Re < 2e5, so that the terminal
- * velocity it gives is an upper bound (Clift, Grace and Weber 1978). */
-static const double CD_MIN = 0.38;
+/* The standard drag curve of a sphere (Clift, Grace and Weber 1978, Table
+ * 5.2): Schiller and Naumann's Cd = 24/Re (1 + 0.15 Re^0.687) up to Re 1000,
+ * Newton's 0.44 beyond (to the drag crisis near 2e5); Stokes' 24/Re as Re -> 0. */
+static const double SN_RE_MAX = 1000.0, CD_NEWTON = 0.44;
+enum { TERMINAL_BISECTIONS = 200 };
 
 static int add_grain(sim_options_t *o, const coupling_grain_t *g) {
   coupling_grain_t *p = realloc(o->grains, ((size_t)o->ngrains + 1) * sizeof *p);
@@ -159,25 +161,83 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
   return SALTO_OK;
 }
 
-/* Size and density the lattice and the time step can follow. */
+/* Cd Re^2 of the standard drag curve: it grows with Re (the drag with the speed). */
+static double drag_re2(double re) {
+  return re < SN_RE_MAX ? 24.0 * re * (1.0 + 0.15 * pow(re, 0.687)) : CD_NEWTON * re * re;
+}
+
+/* The terminal Reynolds number of a sphere of Archimedes number
+ * Ar = g d^3 |rho_p/rho_f - 1| / nu^2: the weight balances the drag where
+ * Cd Re^2 = 4/3 Ar, found by bisection (drag_re2 is increasing). */
+static double terminal_reynolds(double archimedes) {
+  const double target = 4.0 / 3.0 * archimedes;
+  double lo = 0.0, hi = 1.0;
+  while (drag_re2(hi) < target)
+    hi *= 2.0;
+  for (int k = 0; k < TERMINAL_BISECTIONS && hi - lo > 1e-12 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    if (drag_re2(mid) < target)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/* Size and settling speed the lattice and the time step can follow. */
 static int check_resolution(const scene_t *s, sim_options_t *o) {
   const units_t *u = &o->units;
-  const double r = 0.5 * scene_real(s, "grains.diameter") / u->dx;
+  const double d = scene_real(s, "grains.diameter"), r = 0.5 * d / u->dx;
   if (r < MIN_RADIUS)
     return scene_error(s, "grains.diameter", "%.3g mm is %.3g cells across at dx = %g mm; the "
                        "coupling needs at least %g cells per diameter (a smaller sphere's "
                        "staircase changes shape as it moves and its force jumps)",
                        2e3 * r * u->dx, 2 * r, u->dx * 1e3, 2 * MIN_RADIUS);
-  const double ratio = scene_real(s, "grains.density") / u->density;
-  const double g = scene_real(s, "grains.gravity");
-  /* The fastest the grain can settle: the drag of CD_MIN balancing its weight. */
-  const double vt = sqrt(4.0 / 3.0 * g * 2 * r * u->dx * fabs(ratio - 1.0) / CD_MIN);
+  const double rho = scene_real(s, "grains.density"), g = scene_real(s, "grains.gravity");
+  const double given = scene_real(s, "grains.settling_velocity"), nu = u->viscosity;
+  const double re = terminal_reynolds(g * d * d * d * fabs(rho / u->density - 1.0) / (nu * nu));
+  const double vt = given > 0 ? given : re * nu / d;
   const double mach = units_velocity_to_lattice(u, vt) / sqrt(LB_CS2);
-  const double limit = scene_real(s, "flow.max_mach");
-  if (mach > limit)
-    return scene_error(s, "grains.density", "%g kg/m3 grains settle at up to %.3g m/s, Mach "
-                       "%.3g at this time step, above flow.max_mach = %g: lower time.dt or "
-                       "the density", ratio * u->density, vt, mach, limit);
+  const double limit = scene_real(s, "flow.max_mach"), dt_max = u->dt * limit / mach;
+  if (!(mach > limit))
+    return SALTO_OK;
+  if (given > 0)
+    return scene_error(s, "grains.settling_velocity", "%g m/s is Mach %.3g at this time step, "
+                       "above flow.max_mach = %g: lower time.dt below %.3g s", vt, mach, limit,
+                       dt_max);
+  return scene_error(s, "time.dt", "the grains (%g mm, %g kg/m3, in %g m2/s) settle at %.3g m/s, "
+                     "the terminal velocity of the standard drag curve at Re %.3g: Mach %.3g at "
+                     "this time step, above flow.max_mach = %g; lower time.dt below %.3g s, or "
+                     "give grains.settling_velocity where they settle slower (in a narrow box, "
+                     "among other grains)", 1e3 * d, rho, nu, vt, re, mach, limit, dt_max);
+}
+
+/* A side of the box the grains collide with: not periodic, not inside the
+ * pipe (its wall is the grains' there), and along x not the inlet's (lo) or
+ * the outlet's (hi) end, through which they leave. */
+static int closed_side(const sim_options_t *o, int a, int side) {
+  if (o->periodic[a] || (a > 0 && o->pipe_diameter > 0))
+    return 0;
+  if (a == 0)
+    return side == 0 ? o->inlet_u == NULL : !o->open_outlet;
+  return 1;
+}
+
+/* The contacts in water: the restitution model and the lubrication, lattice units. */
+static int contacts_from_scene(const scene_t *s, sim_options_t *o) {
+  grain_params_t *m = &o->coupling.mech;
+  const units_t *u = &o->units;
+  m->viscosity = m->fluid_density * u->nu_lattice;
+  m->restitution_model = (grain_restitution_t)scene_choice(s, "grains.restitution_model");
+  m->stokes_scale = scene_real(s, "grains.stokes_scale");
+  m->lubrication = (grain_lubrication_t)scene_choice(s, "grains.lubrication");
+  const double range = scene_real(s, "grains.lubrication_range");
+  m->lubrication_range = range > 0 ? range / u->dx : 1.0;
+  m->roughness = scene_real(s, "grains.roughness") / u->dx;
+  if (m->lubrication != GRAIN_LUBRICATION_NONE && !(m->roughness < m->lubrication_range))
+    return scene_error(s, "grains.roughness", "%g mm is not below the lubrication's range, "
+                       "grains.lubrication_range = %g mm", 1e3 * m->roughness * u->dx,
+                       1e3 * m->lubrication_range * u->dx);
   return SALTO_OK;
 }
 
@@ -193,12 +253,17 @@ static void coupling_from_scene(const scene_t *s, sim_options_t *o) {
   c->mech.friction = scene_real(s, "grains.friction");
   c->mech.fluid_density = 1.0;
   c->mech.gravity[2] = -units_acceleration_to_lattice(u, scene_real(s, "grains.gravity"));
+  /* A grain leaves the run through an open end; a closed side is a contact
+   * (grain.h), never an exit. */
   const double r = 0.5 * scene_real(s, "grains.diameter") / u->dx;
-  for (int a = 0; a < 3; ++a)
-    if (!o->periodic[a] && !(a > 0 && o->pipe_diameter > 0)) {
-      c->lo[a] = r;
-      c->hi[a] = o->n[a] - r;
-    }
+  for (int a = 0; a < 3; ++a) {
+    if (o->periodic[a] || (a > 0 && o->pipe_diameter > 0))
+      continue;
+    c->lo[a] = closed_side(o, a, 0) ? -INFINITY : r;
+    c->hi[a] = closed_side(o, a, 1) ? INFINITY : o->n[a] - r;
+    for (int side = 0; side < 2; ++side)
+      c->world.closed[a][side] = closed_side(o, a, side);
+  }
   const long every = lround(scene_real(s, "grains.trajectory_interval") / u->dt);
   o->trajectory_interval = every < 2 ? 2 : every + (every & 1); /* sampled between step pairs */
 }
@@ -216,5 +281,5 @@ int sim_read_grains(const scene_t *s, sim_options_t *o) {
   for (int k = 0; k < o->ngrains; ++k)
     CHECK(check_place(s, o, k));
   coupling_from_scene(s, o);
-  return SALTO_OK;
+  return contacts_from_scene(s, o);
 }
