@@ -6,8 +6,9 @@
  *   /grains/id (G), /grains/radius (G), /grains/density (G)
  *   /time (n), /step (n)
  *   /position, /velocity, /angular_velocity, /force, /torque: (n, G, 3)
- *   /collisions/time, grain, partner_kind (0 grain, 1 bed sphere, 2 pipe wall),
- *     partner (grain id, bed sphere index, -1 wall): (m);
+ *   /collisions/time, grain, partner_kind (0 grain, 1 bed sphere, 2 pipe wall,
+ *     3 closed side of the box), partner (grain id, bed sphere index, -1 wall,
+ *     2 axis + (0 lower, 1 upper side)): (m);
  *     normal, impulse, velocity_before, velocity_after: (m, 3)
  * Resting contacts (a grain lying on the bed) are not collisions: they are not
  * logged. Heights are from the pipe's invert.
@@ -26,12 +27,18 @@
 typedef struct trajectory_s trajectory_t;
 
 /* invert: z of the pipe's invert, cells (0 without a pipe); bed_top: the
- * bed's top above it, cells. */
-int trajectory_create(const units_t *u, double invert, double bed_top, const grain_t *g, int n,
-                      trajectory_t **out);
+ * bed's top above it, cells. mech and step: the grains' mechanics and the
+ * time step of their leap-frog, whose half-step velocities the samples report
+ * synchronised with the positions (grain_synchronised); step 0: velocities
+ * that are not leap-frog ones (held or moved at a constant velocity), as
+ * they are. */
+int trajectory_create(const units_t *u, double invert, double bed_top, const grain_params_t *mech,
+                      double step, const grain_t *g, int n, trajectory_t **out);
 void trajectory_free(trajectory_t **t);
 
-/* One sample of every grain at step (lattice states, converted here). */
+/* One sample of every grain at step (lattice states, converted here; the
+ * velocities at the positions' time, so a grain's first sample shows its
+ * release velocity). */
 int trajectory_sample(trajectory_t *t, long step, const grain_t *g, const int *status);
 
 /* After a step pair: its contacts (collisions are logged) and the grains as

@@ -115,6 +115,9 @@ static double invert_of(const sim_options_t *o) {
   return o->pipe_diameter > 0 ? 0.5 * (o->n[2] - o->pipe_diameter) : 0.0;
 }
 
+/* The grains' leap-frog step, lattice units: they move once per step pair (coupling.h). */
+static const double GRAIN_STEP = 2.0;
+
 static int grain_by_id(const void *a, const void *b) {
   const long x = ((const grain_t *)a)->id, y = ((const grain_t *)b)->id;
   return (x > y) - (x < y);
@@ -146,8 +149,9 @@ static int create_grains(sim_t *s) {
   for (int k = 0; k < o->ngrains; ++k)
     g[k] = o->grains[k].g;
   qsort(g, (size_t)o->ngrains, sizeof *g, grain_by_id);
-  const int rc = trajectory_create(&o->units, invert_of(o), o->bed_top, g, o->ngrains,
-                                   &s->trajectory);
+  const double step = o->coupling.motion == MOTION_FREE ? GRAIN_STEP : 0.0;
+  const int rc = trajectory_create(&o->units, invert_of(o), o->bed_top, &o->coupling.mech, step,
+                                   g, o->ngrains, &s->trajectory);
   free(g);
   return rc;
 }
@@ -647,8 +651,11 @@ static int conduit_numbers(const sim_t *s, conduit_t *c) {
   return SALTO_OK;
 }
 
+/* Hops need a bed to hop on: the saltation block is only printed over one. */
+static int has_saltation(const sim_t *s) { return s->trajectory && s->o->bed_top > 0; }
+
 static void saltation_print(const sim_t *s) {
-  if (!s->trajectory)
+  if (!has_saltation(s))
     return;
   const trajectory_hops_t h = trajectory_hops(s->trajectory, 0);
   printf("saltation   %d rebounds (%d bed contacts)", h.hops, h.contacts);
@@ -781,7 +788,7 @@ static int write_summary(FILE *out, const void *ctx) {
   json_output(out, s);
   if (m->c.present)
     json_conduit(out, &m->c);
-  if (s->trajectory)
+  if (has_saltation(s))
     json_saltation(out, s);
   fprintf(out, "  \"diagnostics\": {\n");
   const diag_totals_t *a = &s->initial, *b = &m->final;

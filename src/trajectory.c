@@ -35,6 +35,8 @@ typedef struct {
 
 struct trajectory_s {
   units_t u;
+  grain_params_t mech;     /* the mechanics, for the synchronised velocities */
+  double kick_step;        /* of the leap-frog; 0: velocities as they are */
   double invert, bed_top;  /* cells; the bed top above the invert */
   int n;                   /* grains */
   long *id;
@@ -53,13 +55,15 @@ static int grow(void **p, size_t *cap, size_t need, size_t size) {
   return buffer_grow(p, cap, need, size, "the trajectories");
 }
 
-int trajectory_create(const units_t *u, double invert, double bed_top, const grain_t *g, int n,
-                      trajectory_t **out) {
+int trajectory_create(const units_t *u, double invert, double bed_top, const grain_params_t *mech,
+                      double step, const grain_t *g, int n, trajectory_t **out) {
   *out = NULL;
   trajectory_t *t = calloc(1, sizeof *t);
   if (!t)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the trajectories");
   t->u = *u;
+  t->mech = *mech;
+  t->kick_step = step;
   t->invert = invert;
   t->bed_top = bed_top;
   t->n = n;
@@ -116,7 +120,9 @@ int trajectory_sample(trajectory_t *t, long step, const grain_t *g, const int *s
   const double scale[SERIES] = {dx, dx / dt, 1.0 / dt, to_force, to_force * dx};
   double *row = &t->series[t->nsample * SERIES * 3 * (size_t)t->n];
   for (int k = 0; k < t->n; ++k) {
-    const double *v[SERIES] = {g[k].x, g[k].v, g[k].w, g[k].f, g[k].t};
+    double vs[3], ws[3];
+    grain_synchronised(&g[k], &t->mech, t->kick_step, vs, ws);
+    const double *v[SERIES] = {g[k].x, vs, ws, g[k].f, g[k].t};
     for (int s = 0; s < SERIES; ++s)
       for (int a = 0; a < 3; ++a)
         row[((size_t)s * t->n + k) * 3 + a] =

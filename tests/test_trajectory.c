@@ -1,5 +1,8 @@
 /* The hop record: rebounds and hop heights read off a trajectory. */
+#include <hdf5.h>
 #include <math.h>
+#include <stdio.h>
+#include <unistd.h>
 
 #include "error.h"
 #include "mpi_test.h"
@@ -9,8 +12,9 @@
  * above the invert, in units of 1 mm and 1 ms. */
 static trajectory_t *record_of(const grain_t *g) {
   const units_t u = {.dx = 1e-3, .dt = 1e-3, .density = 1000};
+  const grain_params_t mech = {.fluid_density = 1.0};
   trajectory_t *t = NULL;
-  assert_int_equal(trajectory_create(&u, 0.0, 10.0, g, 1, &t), SALTO_OK);
+  assert_int_equal(trajectory_create(&u, 0.0, 10.0, &mech, 2.0, g, 1, &t), SALTO_OK);
   return t;
 }
 
@@ -68,7 +72,42 @@ static void test_release_dip_is_no_rebound(void **state) {
   trajectory_free(&t);
 }
 
+/* A grain released from rest at step 0 under gravity: the leap-frog keeps
+ * v(-dt/2) = -a dt/2, the first sample reports v(0) = 0 (and the angular
+ * velocity likewise under a torque). Units of 1 m and 1 s. */
+static void test_first_sample_at_rest(void **state) {
+  (void)state;
+  const units_t u = {.dx = 1.0, .dt = 1.0, .density = 1.0};
+  const grain_params_t mech = {.gravity = {0.0, 0.0, -1e-3}, .fluid_density = 1.0};
+  const double step = 2.0;
+  grain_t g = {.id = 1, .radius = 3.0, .density = 2.5, .x = {5.0, 5.0, 5.0}, .t = {0, 0.5, 0}};
+  grain_start(&g, 1, &mech, step);
+  trajectory_t *t = NULL;
+  assert_int_equal(trajectory_create(&u, 0.0, 0.0, &mech, step, &g, 1, &t), SALTO_OK);
+  const int status = GRAIN_MOVING;
+  assert_int_equal(trajectory_sample(t, 0, &g, &status), SALTO_OK);
+  char path[64];
+  snprintf(path, sizeof path, "test_trajectory_%d.h5", (int)getpid());
+  assert_int_equal(trajectory_write(t, path, "scene"), SALTO_OK);
+  trajectory_free(&t);
+  double v[3] = {NAN, NAN, NAN}, w[3] = {NAN, NAN, NAN};
+  const hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t dv = H5Dopen2(f, "velocity", H5P_DEFAULT), dw = H5Dopen2(f, "angular_velocity", H5P_DEFAULT);
+  assert_true(H5Dread(dv, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) >= 0);
+  assert_true(H5Dread(dw, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, w) >= 0);
+  H5Dclose(dv);
+  H5Dclose(dw);
+  H5Fclose(f);
+  remove(path);
+  mpi_test_print("first sample of a release from rest: v_z %.3g (stored %.3g), w_y %.3g (stored %.3g)\n",
+                 v[2], g.v[2], w[1], g.w[1]);
+  assert_true(g.v[2] != 0.0 && g.w[1] != 0.0); /* the half-step ones are not at rest */
+  for (int k = 0; k < 3; ++k)
+    assert_true(fabs(v[k]) < 1e-18 && fabs(w[k]) < 1e-18);
+}
+
 static const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_first_sample_at_rest),
     cmocka_unit_test(test_hops),
     cmocka_unit_test(test_release_dip_is_no_rebound),
 };
