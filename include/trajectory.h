@@ -38,7 +38,9 @@ void trajectory_free(trajectory_t **t);
 
 /* One sample of every grain at step (lattice states, converted here; the
  * velocities at the positions' time, so a grain's first sample shows its
- * release velocity). */
+ * release velocity: the stored half-step ones plus half the last step's
+ * change by the forces, the resting contacts' of the last trajectory_contacts
+ * included, so that a grain lying on the bed shows 0). */
 int trajectory_sample(trajectory_t *t, long step, const grain_t *g, const int *status);
 
 /* After a step pair: its contacts (collisions are logged) and the grains as

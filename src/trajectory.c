@@ -49,6 +49,10 @@ struct trajectory_s {
   collision_t *col;
   size_t ncol, capcol;
   hops_t *hops;
+  /* Per grain, 6: the change of v and w the resting contacts of the last step
+   * pair made (the force of the bed under a grain lying on it, which the
+   * synchronised velocity spreads over the step like the other forces). */
+  double *rest_dv;
 };
 
 static int grow(void **p, size_t *cap, size_t need, size_t size) {
@@ -71,7 +75,8 @@ int trajectory_create(const units_t *u, double invert, double bed_top, const gra
   t->radius = calloc((size_t)n, sizeof *t->radius);
   t->density = calloc((size_t)n, sizeof *t->density);
   t->hops = calloc((size_t)n, sizeof *t->hops);
-  if (!t->id || !t->radius || !t->density || !t->hops) {
+  t->rest_dv = calloc(6 * (size_t)n, sizeof *t->rest_dv);
+  if (!t->id || !t->radius || !t->density || !t->hops || !t->rest_dv) {
     trajectory_free(&t);
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the trajectories");
   }
@@ -94,6 +99,7 @@ void trajectory_free(trajectory_t **t) {
     free(p->hops[k].length);
   }
   free(p->hops);
+  free(p->rest_dv);
   free(p->id);
   free(p->radius);
   free(p->density);
@@ -122,6 +128,10 @@ int trajectory_sample(trajectory_t *t, long step, const grain_t *g, const int *s
   for (int k = 0; k < t->n; ++k) {
     double vs[3], ws[3];
     grain_synchronised(&g[k], &t->mech, t->kick_step, vs, ws);
+    for (int a = 0; a < 3 && t->kick_step > 0; ++a) {
+      vs[a] += 0.5 * t->rest_dv[6 * k + a];
+      ws[a] += 0.5 * t->rest_dv[6 * k + 3 + a];
+    }
     const double *v[SERIES] = {g[k].x, vs, ws, g[k].f, g[k].t};
     for (int s = 0; s < SERIES; ++s)
       for (int a = 0; a < 3; ++a)
@@ -156,9 +166,15 @@ static int add_hop(hops_t *h) {
 int trajectory_contacts(trajectory_t *t, const coupling_contact_t *c, int n, const grain_t *g,
                         const int *status) {
   const double dx = t->u.dx, dt = t->u.dt;
+  memset(t->rest_dv, 0, 6 * (size_t)t->n * sizeof *t->rest_dv);
   for (int q = 0; q < n; ++q) {
     const grain_contact_t *ct = &c[q].c;
     const int k = index_of(t, ct->grain_id);
+    if (k >= 0 && ct->resting) /* the change of all its contacts of the step */
+      for (int a = 0; a < 3; ++a) {
+        t->rest_dv[6 * k + a] = ct->v_after[a] - ct->v_before[a];
+        t->rest_dv[6 * k + 3 + a] = ct->w_after[a] - ct->w_before[a];
+      }
     if (k < 0 || ct->resting)
       continue;
     CHECK(grow((void **)&t->col, &t->capcol, t->ncol + 1, sizeof *t->col));

@@ -72,25 +72,12 @@ static void test_release_dip_is_no_rebound(void **state) {
   trajectory_free(&t);
 }
 
-/* A grain released from rest at step 0 under gravity: the leap-frog keeps
- * v(-dt/2) = -a dt/2, the first sample reports v(0) = 0 (and the angular
- * velocity likewise under a torque). Units of 1 m and 1 s. */
-static void test_first_sample_at_rest(void **state) {
-  (void)state;
-  const units_t u = {.dx = 1.0, .dt = 1.0, .density = 1.0};
-  const grain_params_t mech = {.gravity = {0.0, 0.0, -1e-3}, .fluid_density = 1.0};
-  const double step = 2.0;
-  grain_t g = {.id = 1, .radius = 3.0, .density = 2.5, .x = {5.0, 5.0, 5.0}, .t = {0, 0.5, 0}};
-  grain_start(&g, 1, &mech, step);
-  trajectory_t *t = NULL;
-  assert_int_equal(trajectory_create(&u, 0.0, 0.0, &mech, step, &g, 1, &t), SALTO_OK);
-  const int status = GRAIN_MOVING;
-  assert_int_equal(trajectory_sample(t, 0, &g, &status), SALTO_OK);
+/* The velocity and angular velocity of the samples of a one-grain record
+ * (rows of 3), read back from its file. */
+static void read_velocities(const trajectory_t *t, double *v, double *w) {
   char path[64];
   snprintf(path, sizeof path, "test_trajectory_%d.h5", (int)getpid());
   assert_int_equal(trajectory_write(t, path, "scene"), SALTO_OK);
-  trajectory_free(&t);
-  double v[3] = {NAN, NAN, NAN}, w[3] = {NAN, NAN, NAN};
   const hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
   const hid_t dv = H5Dopen2(f, "velocity", H5P_DEFAULT), dw = H5Dopen2(f, "angular_velocity", H5P_DEFAULT);
   assert_true(H5Dread(dv, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) >= 0);
@@ -99,15 +86,42 @@ static void test_first_sample_at_rest(void **state) {
   H5Dclose(dw);
   H5Fclose(f);
   remove(path);
-  mpi_test_print("first sample of a release from rest: v_z %.3g (stored %.3g), w_y %.3g (stored %.3g)\n",
-                 v[2], g.v[2], w[1], g.w[1]);
-  assert_true(g.v[2] != 0.0 && g.w[1] != 0.0); /* the half-step ones are not at rest */
-  for (int k = 0; k < 3; ++k)
+}
+
+/* A grain released from rest at step 0 under gravity and a torque: the
+ * leap-frog keeps v(-dt/2) = -a dt/2, the first sample reports v(0) = 0. Then
+ * it lies on the bed: its step's kick a dt is cancelled by a resting contact,
+ * the half-step velocity is 0 and so is the sample. Units of 1 m and 1 s. */
+static void test_samples_at_rest(void **state) {
+  (void)state;
+  const units_t u = {.dx = 1.0, .dt = 1.0, .density = 1.0};
+  const grain_params_t mech = {.gravity = {0.0, 0.0, -1e-3}, .fluid_density = 1.0};
+  const double step = 2.0;
+  grain_t g = {.id = 1, .radius = 3.0, .density = 2.5, .x = {5.0, 5.0, 5.0}};
+  grain_start(&g, 1, &mech, step);
+  trajectory_t *t = NULL;
+  assert_int_equal(trajectory_create(&u, 0.0, 0.0, &mech, step, &g, 1, &t), SALTO_OK);
+  const int status = GRAIN_MOVING;
+  assert_int_equal(trajectory_sample(t, 0, &g, &status), SALTO_OK);
+  const double half = g.v[2];
+  const coupling_contact_t rest = {
+      .step = 2, .c = {.grain_id = 1, .partner_kind = GRAIN_PARTNER_SPHERE, .resting = 1,
+                       .normal = {0, 0, 1}, .v_before = {0, 0, -0.6e-3 * step}}};
+  g.v[2] = 0.0;
+  assert_int_equal(trajectory_contacts(t, &rest, 1, &g, &status), SALTO_OK);
+  assert_int_equal(trajectory_sample(t, 2, &g, &status), SALTO_OK);
+  double v[6] = {NAN}, w[6] = {NAN};
+  read_velocities(t, v, w);
+  trajectory_free(&t);
+  mpi_test_print("release from rest: v_z %.3g (stored %.3g); lying on the bed: v_z %.3g\n", v[2],
+                 half, v[5]);
+  assert_true(half != 0.0); /* the half-step one is not at rest */
+  for (int k = 0; k < 6; ++k)
     assert_true(fabs(v[k]) < 1e-18 && fabs(w[k]) < 1e-18);
 }
 
 static const struct CMUnitTest tests[] = {
-    cmocka_unit_test(test_first_sample_at_rest),
+    cmocka_unit_test(test_samples_at_rest),
     cmocka_unit_test(test_hops),
     cmocka_unit_test(test_release_dip_is_no_rebound),
 };
