@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Grains in the whole program: a grain at rest on the bed stays there, and a
-# grain settling in still water reaches the terminal velocity of the drag law.
+# Grains in the whole program: a grain at rest on the bed stays there, a
+# grain settling in still water reaches the terminal velocity of the drag law
+# (and the guard takes that speed), one in a closed box lands on its floor.
 set -u
 . "$(dirname "$0")/lib.sh"
 
@@ -43,7 +44,47 @@ PY
   else
     fail "terminal velocity $vz m/s, Stokes-Hasimoto $expect m/s (15% allowed)"
   fi
+  # No bed, no hops: the saltation block is neither printed nor in summary.json.
+  if grep -q saltation "$out.log" "$out/summary.json"; then
+    fail "settling without a bed: a saltation block was written"
+  else
+    pass "settling without a bed: no saltation block"
+  fi
 else
   fail "settling: the run failed"; tail -3 "$out.log"
+fi
+
+# The drag law's settling speed, not an upper bound: at Re 0.4 this grain
+# settles at 5 mm/s, Mach 0.03 at dt = 3 ms (a drag coefficient of 0.38 at
+# any Re gave 66 mm/s, Mach 0.34, and refused it).
+if "$SALTO" --check tests/scenes/grain_settling.ini time.dt=0.003 output.dir="$WORK/check" \
+    >"$WORK/check.log" 2>&1; then
+  pass "viscous settling at dt = 3 ms accepted"
+else
+  fail "viscous settling at dt = 3 ms refused: $(tail -1 "$WORK/check.log")"
+fi
+
+# A grain settling onto the floor of a closed box lands on it (a contact,
+# restitution 0) and lies there, 4 + 1 mm above it (radius and contact gap);
+# it is not removed as if it left the box.
+out="$WORK/box"
+if $SALTO_MPIRUN -np 2 "$SALTO" tests/scenes/grain_closed_box.ini output.dir="$out" >"$out.log" 2>&1; then
+  read -r kind partner z vz <<<"$(build/venv/bin/python - "$out/trajectories.h5" <<'PY'
+import sys, h5py
+f = h5py.File(sys.argv[1], "r")
+c = f["collisions"]
+kind = int(c["partner_kind"][0]) if len(c["partner_kind"]) else -1
+partner = int(c["partner"][0]) if len(c["partner"]) else -1
+print(kind, partner, f["position"][-1, 0, 2], f["velocity"][-1, 0, 2])
+PY
+  )"
+  if [ "$kind" = 3 ] && [ "$partner" = 4 ] &&
+    awk -v z="$z" -v v="$vz" 'BEGIN { exit !(z > 4.999e-3 && z < 5.001e-3 && v * v < 1e-12) }'; then
+    pass "closed box: landed on its floor (side 4), lies at z = $z m, v_z = $vz m/s"
+  else
+    fail "closed box: collision with kind $kind partner $partner (3, 4 expected), z = $z m (5 mm), v_z = $vz m/s (0)"
+  fi
+else
+  fail "closed box: the run failed"; tail -3 "$out.log"
 fi
 finish
