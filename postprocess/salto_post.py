@@ -322,42 +322,43 @@ def read_experimental_csv(path):
 REBOUND_REACH, REBOUND_FALL = 1.0, 0.5
 
 
-def rebounds(h, bed_top, radius):
+def rebounds(h, bed_top, radius, fall=REBOUND_FALL):
     """Indices of the rebounds in a trajectory's heights h above the invert, as
     salto's hop record reads them (src/trajectory.c): a lowest point (the
     height falls into it and does not fall after it) less than a radius above
-    resting on the bed top (bed_top + radius), after a fall of at least half a
-    radius from the highest point since the last rebound (a release dip is
-    none). The ends of the record are none."""
+    resting on the bed top (bed_top + radius), after a fall of at least fall
+    radii (the rule's: half a radius) from the highest point since the last
+    rebound (a release dip is none). The ends of the record are none."""
     h = np.asarray(h, float)
     d = np.diff(h)
     reach = bed_top + (1.0 + REBOUND_REACH) * radius
     found, top = [], -np.inf
     for i in range(1, len(h) - 1):
         top = max(top, h[i - 1], h[i])
-        if d[i - 1] < 0 <= d[i] and h[i] < reach and top - h[i] >= REBOUND_FALL * radius:
+        if d[i - 1] < 0 <= d[i] and h[i] < reach and top - h[i] >= fall * radius:
             found.append(i)
             top = h[i]
     return found
 
 
-def hops(h, bed_top, radius):
+def hops(h, bed_top, radius, fall=REBOUND_FALL):
     """The hops after the first rebound: (first, end, top) sample indices, a hop
     running over [first, end) from one rebound to the next (the last one to the
     end of the record, perhaps still in the air), top its highest point."""
-    r = rebounds(h, bed_top, radius) + [len(h)]
+    r = rebounds(h, bed_top, radius, fall) + [len(h)]
     return [(i, j, i + int(np.argmax(h[i:j]))) for i, j in zip(r[:-1], r[1:])]
 
 
-def inner_hop_height(x, h, bed_top, radius):
+def inner_hop_height(x, h, bed_top, radius, fall=REBOUND_FALL):
     """The paper's Table 1 measure as salto reports it (summary.json,
     saltation.hop_height_max_mm): the highest point of the hop after the first
-    rebound. Returns its (x, h), or None if the record holds no rebound.
+    rebound (fall: the rebound rule's, see rebounds). Returns its (x, h), or
+    None if the record holds no rebound.
     Samples where the grain is not in the flow (NaN) are left out."""
     x, h = np.asarray(x, float), np.asarray(h, float)
     keep = np.isfinite(x) & np.isfinite(h)
     x, h = x[keep], h[keep]
-    found = hops(h, bed_top, radius)
+    found = hops(h, bed_top, radius, fall)
     if not found:
         return None
     k = found[0][2]
