@@ -3,9 +3,11 @@
 (jobs/contacts.sh makes the runs; README, "Grains").
 
 For each run folder: its contact gap, lubrication and restitution model
-(scene.ini); the first collision with the bed, its normal approach speed and
-the ratio of the normal speeds after and before it (the effective
-restitution, the fluid's force of the step included); the first hop, from
+(scene.ini); the first collision with the bed, its normal approach speed,
+its Stokes number St = m v_n / (6 pi mu a^2) with a = a_grain a_sphere /
+(a_grain + a_sphere) (what grains.restitution_model = stokes reads), and the
+ratio of the normal speeds after and before it (the restitution it had); the
+first hop, from
 that collision to the next one with the bed, its highest point above the
 invert and its length along x (the hop still in the air where the grain left
 the pipe: its height so far, marked '>', and no length); the paper's Table 1
@@ -64,6 +66,14 @@ def first_hop(traj, g, x, h, keep):
     return -vn, -vn_after / vn, height, length, landed
 
 
+def stokes_number(scene, traj, g, vn):
+    """St of an approach at vn of grain index g onto a bed sphere."""
+    a, a_bed = float(traj.radius[g]), sp.scene_value(scene, "bed.sphere_radius")
+    m = float(traj.density[g]) * 4.0 / 3.0 * np.pi * a ** 3
+    mu = sp.scene_value(scene, "fluid.density") * sp.scene_value(scene, "fluid.viscosity")
+    return m * vn / (6.0 * np.pi * mu * (a * a_bed / (a + a_bed)) ** 2)
+
+
 def row(folder):
     folder = pathlib.Path(folder)
     scene, summary = sp.read_scene(folder), sp.read_summary(folder)
@@ -82,7 +92,9 @@ def row(folder):
     vn, e, height, length, landed = hop if hop else (None, None, None, None, False)
     return [folder.name, f"{sp.scene_value(scene, 'grains.contact_gap') * 1e3:.1f}",
             scene["grains"]["lubrication"], scene["grains"]["restitution_model"],
-            "-" if vn is None else f"{vn:.3f}", "-" if e is None else f"{e:.2f}",
+            "-" if vn is None else f"{vn:.3f}",
+            "-" if vn is None else f"{stokes_number(scene, traj, g, vn):.0f}",
+            "-" if e is None else f"{e:.2f}",
             mm(height, "" if landed else ">"), mm(length),
             "-" if table1 is None else f"{table1:.1f}"] + by_fall
 
@@ -95,7 +107,7 @@ def main():
     parser.add_argument("--csv", type=pathlib.Path, help="also write the table as CSV")
     args = parser.parse_args()
     head = ["run", "gap [mm]", "lubrication", "restitution", "first impact v_n [m/s]",
-            "v_n after / before", "first hop height [mm]", "first hop length [mm]",
+            "its St", "v_n after / before", "first hop height [mm]", "first hop length [mm]",
             "Table 1 measure [mm]"] + [f"rule: fall {f:g} r [mm]" for f in FALLS]
     rows = [row(f) for f in args.folders]
     print("| " + " | ".join(head) + " |")

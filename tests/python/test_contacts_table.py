@@ -17,6 +17,9 @@ cells_x = 60
 cells_y = 40
 cells_z = 40
 dx = 0.001 m
+[fluid]
+density = 1000 kg/m3
+viscosity = 1e-06 m2/s
 [pipe]
 diameter = 0.04 m
 [bed]
@@ -56,14 +59,17 @@ def fake_run(folder, last=None):
 
 def test_first_hop_and_rule(tmp_path):
     row = ct.row(fake_run(tmp_path / "landed"))
-    # gap, models, the first impact's normal speed and ratio, the hop from
-    # the first collision to the second (top 18 mm, 80 samples of 44/240 mm).
-    assert row[:6] == ["landed", "0.6", "nguyen_ladd", "stokes", "0.100", "0.80"]
-    assert row[6] == "18.0" and row[7] == f"{80 * 44 / 240:.1f}"
+    # gap, models, the first impact's normal speed, its Stokes number on a
+    # 3 mm bed sphere (m v / (6 pi mu (1.5 mm)^2) = 677) and ratio, the hop
+    # from the first collision to the second (top 18 mm, 80 samples of 44/240 mm).
+    m = 2540 * 4 / 3 * np.pi * 0.003 ** 3
+    st = m * 0.1 / (6 * np.pi * 1e-3 * 0.0015 ** 2)
+    assert row[:7] == ["landed", "0.6", "nguyen_ladd", "stokes", "0.100", f"{st:.0f}", "0.80"]
+    assert row[7] == "18.0" and row[8] == f"{80 * 44 / 240:.1f}"
     # The summary's measure, then the rule's at falls of 0, 0.5 and 1 radius:
     # the first landing falls 1.7 mm, under a radius, so with a fall of one
     # radius the first rebound is the second landing and the hop after it 20 mm.
-    assert row[8:] == ["18.0", "18.0", "18.0", "20.0"]
+    assert row[9:] == ["18.0", "18.0", "18.0", "20.0"]
 
 
 def test_left_the_pipe(tmp_path):
@@ -72,8 +78,8 @@ def test_left_the_pipe(tmp_path):
     keep = ct.in_flow(traj, 0, sp.read_summary(folder))
     assert keep[-1] == 150 and len(keep) == 151  # the kept position after leaving is not the flow
     row = ct.row(folder)
-    assert row[6] == ">18.0" and row[7] == "-"   # in the air since the first collision
-    assert row[9] == "18.0"
+    assert row[7] == ">18.0" and row[8] == "-"   # in the air since the first collision
+    assert row[10] == "18.0"
 
 
 def test_script(tmp_path):
@@ -84,4 +90,4 @@ def test_script(tmp_path):
     lines = text.splitlines()
     assert lines[0].startswith("| run | gap [mm] |") and len(lines) == 4
     assert out.read_text().splitlines()[1].split(",")[:4] == ["a", "0.6", "nguyen_ladd", "stokes"]
-    assert pytest.approx(float(lines[2].split("|")[5])) == 0.1
+    assert pytest.approx(float(lines[2].split("|")[5])) == 0.1  # v_n, after the run's name
