@@ -6,6 +6,7 @@
 # and the first hop. Usage:
 #   jobs/coupling_update.sh [OUT [DURATION]]   (default output/coupling_update, 0.35 s)
 # writes OUT/update.csv and OUT/update.md; each case's run is in OUT/<case>/.
+#   jobs/coupling_update.sh table OUT DURATION  remakes OUT/update.md from its CSV.
 set -u
 cd "$(dirname "$0")/.." || exit 1
 . jobs/launch.sh
@@ -16,6 +17,21 @@ RANKS=${RANKS:-2}
 mkdir -p "$OUT"
 salto_launcher "$RANKS"
 value() { sed -n "s/.*\"$1\": \([-0-9.e+a-z]*\).*/\1/p" "$2" | head -1; }
+
+# table CSV DURATION: the markdown table of a finished CSV.
+table() {
+  echo "q0.58-d10, $2 s of the run, 2 ranks; the ringing is half the RMS change of the grain's"
+  echo "force between updates; TRT and MRT are outside the scene's measured stable map."
+  echo
+  echo "| update | operator | run | force ringing (N) | weight in water (N) | first hop (mm) |"
+  echo "|---|---|---|---|---|---|"
+  tail -n +2 "$1" | awk -F, '{ hop = ($6 == "null" || $6 == "") ? "-" : sprintf("%.1f", $6);
+    printf "| %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, hop }'
+}
+if [ "${1:-}" = table ]; then # jobs/coupling_update.sh table OUT DURATION: remake OUT/update.md
+  table "$2/update.csv" "$3" >"$2/update.md"
+  exit
+fi
 
 csv="$OUT/update.csv"
 echo "update,operator,status,ringing_N,weight_N,hop_height_mm" >"$csv.tmp"
@@ -36,8 +52,4 @@ for update in pair step; do
   done
 done
 mv "$csv.tmp" "$csv"
-{
-  echo "| update | operator | run | force ringing (N) | weight in water (N) | first hop (mm) |"
-  echo "|---|---|---|---|---|---|"
-  tail -n +2 "$csv" | awk -F, '{ printf "| %s | %s | %s | %s | %s | %s |\n", $1, $2, $3, $4, $5, $6 }'
-} >"$OUT/update.md"
+table "$csv" "$DURATION" >"$OUT/update.md"
