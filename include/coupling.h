@@ -76,7 +76,7 @@ typedef struct {
                             over this many updates (an exponential release, exact in total);
                             0 or 1: in the update where it happens */
   double lo[3], hi[3];   /* a grain whose centre leaves [lo, hi) on an axis with lo < hi
-                            leaves the run (it reached an open or closed end of the box) */
+                            leaves the run (it reached an open end of the box) */
 } coupling_options_t;
 
 /* A grain and when it enters the flow. */
@@ -100,6 +100,9 @@ typedef struct coupling_s coupling_t;
 int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain_t *g, int n,
                     long step, coupling_t **out);
 void coupling_free(coupling_t **c);
+
+/* The steps between the grains' updates: their leap-frog step (1 or 2). */
+int coupling_update_steps(const coupling_t *c);
 
 /* The grains (the same on every rank), their status (GRAIN_*), their count. */
 const grain_t *coupling_grains(const coupling_t *c, const int **status, int *n);

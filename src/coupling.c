@@ -744,6 +744,8 @@ void coupling_free(coupling_t **c) {
   *c = NULL;
 }
 
+int coupling_update_steps(const coupling_t *c) { return c->dt; }
+
 const grain_t *coupling_grains(const coupling_t *c, const int **status, int *n) {
   if (status)
     *status = c->status;

@@ -119,9 +119,6 @@ static double invert_of(const sim_options_t *o) {
   return o->pipe_diameter > 0 ? 0.5 * (o->n[2] - o->pipe_diameter) : 0.0;
 }
 
-/* The grains' leap-frog step, lattice units: they move once per step pair (coupling.h). */
-static const double GRAIN_STEP = 2.0;
-
 static int grain_by_id(const void *a, const void *b) {
   const long x = ((const grain_t *)a)->id, y = ((const grain_t *)b)->id;
   return (x > y) - (x < y);
@@ -153,7 +150,7 @@ static int create_grains(sim_t *s) {
   for (int k = 0; k < o->ngrains; ++k)
     g[k] = o->grains[k].g;
   qsort(g, (size_t)o->ngrains, sizeof *g, grain_by_id);
-  const double step = o->coupling.motion == MOTION_FREE ? GRAIN_STEP : 0.0;
+  const double step = o->coupling.motion == MOTION_FREE ? coupling_update_steps(s->grains) : 0.0;
   const int rc = trajectory_create(&o->units, invert_of(o), o->bed_top, &o->coupling.mech, step,
                                    g, o->ngrains, &s->trajectory);
   free(g);
