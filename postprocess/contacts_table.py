@@ -18,7 +18,6 @@ with the rule's fall of 0, 0.5 (the rule) and 1 radius ('-': no rebound).
 Prints a Markdown table; writes it as CSV with --csv.
 """
 import argparse
-import csv
 import pathlib
 
 import numpy as np
@@ -110,13 +109,7 @@ def main():
             "its St", "v_n after / before", "first hop height [mm]", "first hop length [mm]",
             "Table 1 measure [mm]"] + [f"rule: fall {f:g} r [mm]" for f in FALLS]
     rows = [row(f) for f in args.folders]
-    print("| " + " | ".join(head) + " |")
-    print("|" + "---|" * len(head))
-    for r in rows:
-        print("| " + " | ".join(r) + " |")
-    if args.csv:
-        with open(args.csv, "w", newline="") as f:
-            csv.writer(f).writerows([head] + rows)
+    sp.print_table(head, rows, args.csv)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,6 @@ and the paper's 2D and 3D simulations (postprocess/data/table1.csv by
 default). Prints a Markdown table; writes a PNG and, with --csv, the table.
 """
 import argparse
-import csv
 import pathlib
 
 import matplotlib
@@ -50,13 +49,7 @@ def main():
                       fmt(p.get("measured_mm")), fmt(p.get("paper_2d_mm")),
                       fmt(p.get("paper_3d_mm")), fmt(r["salto_mm"]),
                       "-" if diff is None else f"{diff:+.1f}"])
-    print("| " + " | ".join(head) + " |")
-    print("|" + "---|" * len(head))
-    for line in lines:
-        print("| " + " | ".join(line) + " |")
-    if args.csv:
-        with open(args.csv, "w", newline="") as f:
-            csv.writer(f).writerows([head] + lines)
+    sp.print_table(head, lines, args.csv)
 
     series = [("measured", "measured_mm", "black"), ("paper 2D", "paper_2d_mm", "#b07cc6"),
               ("paper 3D", "paper_3d_mm", "#6a3d9a"), ("salto", None, "tab:blue")]

@@ -27,6 +27,18 @@ TABLE1 = DATA / "table1.csv"
 
 # ---- the scene and the summary ----
 
+def print_table(head, rows, csv_path=None):
+    """Prints rows of strings under head as a Markdown table and, with
+    csv_path, writes them there as CSV."""
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    if csv_path:
+        with open(csv_path, "w", newline="") as f:
+            csv.writer(f).writerows([head] + list(rows))
+
+
 def read_scene(folder):
     """The resolved scene (scene.ini) of a run folder."""
     path = pathlib.Path(folder) / "scene.ini"
