@@ -56,7 +56,9 @@ def main():
     text = "\n".join(lines) + "\n"
     print(text, end="")
     if a.out:
-        a.out.write_text(text)
+        a.out.write_text("# A sphere settling from rest in a closed box\n\n"
+                         "Made by `jobs/settling_convergence.sh` (input/settling_box.ini; "
+                         "`postprocess/settling.py`).\n\n" + text)
 
 
 if __name__ == "__main__":
