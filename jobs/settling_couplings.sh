@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# The terminal velocity of a sphere settling in a periodic array
+# (tests/scenes/grain_settling.ini: Re 0.3, TRT, the fluid carrying the
+# grain's weight back) with each grain coupling, against Stokes with the
+# Hasimoto-Sangani-Acrivos factor (test_grains.sh says how). Usage:
+#   jobs/settling_couplings.sh [OUT]   (default output/settling_couplings)
+# writes OUT/settling_couplings.md.
+set -u
+cd "$(dirname "$0")/.." || exit 1
+. jobs/launch.sh
+OUT=${1:-output/settling_couplings}
+SALTO=${SALTO:-build/salto}
+PYTHON=${PYTHON:-build/venv/bin/python}
+salto_launcher "${RANKS:-2}"
+mkdir -p "$OUT"
+ref=$(awk 'BEGIN { pi = 3.141592653589793; a = 4e-3; mu = 0.1; V = 4 / 3 * pi * a^3;
+  c = V / 0.032^3; K = 1 / (1 - 1.7601 * c^(1 / 3) + c - 1.5593 * c^2 + 3.9799 * c^(8 / 3) - 3.0734 * c^(10 / 3));
+  printf "%.6g", 1e3 * (2540 - 1000) * V * 0.1 / (6 * pi * mu * a * K * (1 - c + 2.54 * c)) }')
+{
+  echo "Terminal velocity in a periodic array, Re 0.3, TRT, 8 cells per diameter"
+  echo "(\`jobs/settling_couplings.sh\`); Stokes with the Hasimoto-Sangani-Acrivos factor: $ref mm/s."
+  echo
+  echo "| coupling | terminal velocity (mm/s) | against Stokes-HSA |"
+  echo "|---|---|---|"
+} >"$OUT/settling_couplings.md"
+for c in ladd diffuse hdbb; do
+  dir="$OUT/$c"
+  "${launch[@]}" "$SALTO" tests/scenes/grain_settling.ini grains.coupling=$c output.dir="$dir" \
+    </dev/null >"$dir.log" 2>&1
+  rc=$?
+  if [ $rc = 3 ]; then # diverged: the row says where
+    echo "| $c | diverged at step $(sed -n 's/^unstable at step \([0-9]*\).*/\1/p' "$dir.log") | - |" \
+      >>"$OUT/settling_couplings.md"
+    continue
+  fi
+  [ $rc = 0 ] || { echo "$c failed: $(tail -1 "$dir.log")"; exit 1; }
+  v=$("$PYTHON" -c 'import sys, h5py; print(-1e3 * h5py.File(sys.argv[1], "r")["velocity"][-1, 0, 2])' \
+    "$dir/trajectories.h5")
+  awk -v c="$c" -v v="$v" -v r="$ref" 'BEGIN { printf "| %s | %.4f | %+.1f%% |\n", c, v, 100 * (v / r - 1) }' \
+    >>"$OUT/settling_couplings.md"
+done
+cat "$OUT/settling_couplings.md"
