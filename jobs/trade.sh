@@ -50,11 +50,11 @@
 #                 (tests/validate/drag_run.sh: the drag curve's setup and
 #                 measure), in tests/test_drag.sh's box, 5 diameters wide and 10
 #                 long, for 375 res steps (its 3000 at 8 cells: the same time in
-#                 units of d / U at every res); grains.coupling ladd and hdbb.
+#                 units of d / U at every res); grains.coupling ladd and diffuse.
 #                 Error: |Cd / Cd_Clift - 1| against the standard drag curve.
 #   saltation     the paper's scene input/paper/q0.58-d{res}.ini (res 10, 15,
 #                 30: hours), snapshots and fields.h5 off; grains.coupling ladd
-#                 and hdbb. Error: |h - h_Table1| / h_Table1, h the highest point
+#                 and diffuse. Error: |h - h_Table1| / h_Table1, h the highest point
 #                 of the hop after the first rebound (summary.json's
 #                 saltation.hop_height_max_mm, beside table1_mm); nan (with a
 #                 warning) where the grain never rebounds.
@@ -265,7 +265,7 @@ drag_once() { # DIR RES COUPLING: sets $line, drag_run.sh's "tau Cd Cd_Clift err
 }
 case_drag() { # RES
   local r=$1 c dir err
-  for c in ladd hdbb; do
+  for c in ladd diffuse; do
     dir=$out/runs/drag-d$r-$c
     tries "$dir" drag_once "$dir" "$r" $c
     read -r _ _ _ err <<<"$line"
@@ -276,7 +276,7 @@ case_drag() { # RES
 
 case_saltation() { # RES
   local r=$1 c dir h ref err
-  for c in ladd hdbb; do
+  for c in ladd diffuse; do
     dir=$out/runs/saltation-d$r-$c
     run_salto "$dir" "$SALTO" "input/paper/q0.58-d$r.ini" grains.coupling=$c output.fields=false \
       output.snapshot_interval=0
