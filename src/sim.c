@@ -756,7 +756,7 @@ static void ringing_print(const sim_t *s) {
   const grain_t *g = coupling_grains(s->grains, NULL, &n);
   const units_t *u = &s->o->units;
   const double to_newton = u->density * pow(u->dx, 4) / (u->dt * u->dt);
-  const double weight = (g[0].density - 1.0) * 4.0 / 3.0 * M_PI * pow(g[0].radius, 3) *
+  const double weight = grain_mass(&g[0]) * (1.0 - 1.0 / g[0].density) *
                         fabs(s->grain_options.mech.gravity[2]);
   printf("grains      force ringing (half the RMS change between updates) %.3g N, the grain's "
          "weight in water %.3g N\n", coupling_ringing(s->grains, 0) * to_newton, weight * to_newton);
