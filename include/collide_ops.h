@@ -12,43 +12,41 @@
  * the flow instead of for the rest state. */
 
 /* The density deviation rho - 1 and the momentum sum_i f_i c_i of one cell's
- * stored populations (the sums of the rest state are 1 and 0). */
+ * stored populations (the sums of the rest state are 1 and 0), from the sums
+ * and differences of the opposite pairs: no multiplications by zero. */
 __attribute__((always_inline)) static inline void CT_FN(collide_moments)(const CT f[LB_Q], CT *drho,
                                                                       CT j[3]) {
-  CT r = 0.0f, jx = 0.0f, jy = 0.0f, jz = 0.0f;
-#define COLLIDE_MOMENT_TERM(i) \
-  r += f[i];                  \
-  jx += f[i] * lb_c[i][0];    \
-  jy += f[i] * lb_c[i][1];    \
-  jz += f[i] * lb_c[i][2];
-  LB_FOR_EACH(COLLIDE_MOMENT_TERM)
-#undef COLLIDE_MOMENT_TERM
-  *drho = r;
-  j[0] = jx;
-  j[1] = jy;
-  j[2] = jz;
+  const CT dX = f[1] - f[2], dY = f[3] - f[4], dZ = f[5] - f[6];
+  const CT dA = f[7] - f[8], dB = f[9] - f[10], dC = f[11] - f[12];
+  const CT dD = f[13] - f[14], dE = f[15] - f[16], dG = f[17] - f[18];
+  *drho = f[0] + (f[1] + f[2]) + (f[3] + f[4]) + (f[5] + f[6]) + (f[7] + f[8]) + (f[9] + f[10]) +
+          (f[11] + f[12]) + (f[13] + f[14]) + (f[15] + f[16]) + (f[17] + f[18]);
+  j[0] = dX + dA + dB + dC + dD;
+  j[1] = dY + dA - dB + dE + dG;
+  j[2] = dZ + dC - dD + dE - dG;
 }
 
 #define CT_SQRT2 K(1.4142135623730951)
 
 /* What every operator derives from the density deviation and the momentum:
  * rho, Guo's force density F = rho g and velocity u = (j + F/2) / rho, u.u
- * and u.F. */
+ * and u.F. Without force (a compile-time 0 in the sweeps of a scene with no
+ * body force) F and u.F are zero and the operators skip every term of them. */
 typedef struct {
   CT rho, F[3], u[3], usq, uF;
 } CT_FN(collide_flow_t);
 
 __attribute__((always_inline)) static inline CT_FN(collide_flow_t)
-    CT_FN(collide_flow)(CT drho, const CT j[3], const collide_params_t *p) {
+    CT_FN(collide_flow)(CT drho, const CT j[3], const collide_params_t *p, int force) {
   CT_FN(collide_flow_t) m;
   m.rho = 1.0f + drho;
   const CT inv_rho = 1.0f / m.rho;
   for (int a = 0; a < 3; ++a) {
-    m.F[a] = m.rho * K(p->g[a]);
-    m.u[a] = (j[a] + 0.5f * m.F[a]) * inv_rho;
+    m.F[a] = force ? m.rho * K(p->g[a]) : 0.0f;
+    m.u[a] = (force ? j[a] + 0.5f * m.F[a] : j[a]) * inv_rho;
   }
   m.usq = m.u[0] * m.u[0] + m.u[1] * m.u[1] + m.u[2] * m.u[2];
-  m.uF = m.u[0] * m.F[0] + m.u[1] * m.F[1] + m.u[2] * m.F[2];
+  m.uF = force ? m.u[0] * m.F[0] + m.u[1] * m.F[1] + m.u[2] * m.F[2] : 0.0f;
   return m;
 }
 
@@ -88,24 +86,36 @@ __attribute__((always_inline)) static inline CT CT_FN(collide_les_omega)(
 
 /* ---- BGK ---- */
 
+/* Written over the opposite pairs: feq_i and feq_opp(i) share their even part
+ * and differ in the sign of their odd one, and omega goes into both before
+ * the split, so a pair costs eight operations. Guo's source splits the same
+ * way, S_i = (1 - omega/2) w_i [3 (c_i - u) + 9 (c_i . u) c_i] . F. */
 __attribute__((always_inline)) static inline void CT_FN(collide_bgk)(CT f[LB_Q],
-                                                              const collide_params_t *p, int les) {
+                                                              const collide_params_t *p, int les,
+                                                              int force) {
   CT drho, j[3];
   CT_FN(collide_moments)(f, &drho, j);
-  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p);
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p, force);
   const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq, uF = m.uF;
   const CT omega = les ? CT_FN(collide_les_omega)(f, drho, rho, u, p->omega, p->smagorinsky) : p->omega;
-  const CT src = 1.0f - 0.5f * omega;
-#define COLLIDE_BGK_DIR(i)                                                          \
-  {                                                                                 \
-    const CT cu = lb_c[i][0] * u[0] + lb_c[i][1] * u[1] + lb_c[i][2] * u[2];    \
-    const CT cF = lb_c[i][0] * F[0] + lb_c[i][1] * F[1] + lb_c[i][2] * F[2];    \
-    const CT feq = K(lb_w[i]) * (drho + rho * (3.0f * cu + 4.5f * cu * cu - 1.5f * usq)); \
-    const CT s = src * K(lb_w[i]) * (3.0f * (cF - uF) + 9.0f * cu * cF);             \
-    f[i] += omega * (feq - f[i]) + s;                                               \
+  const CT keep = 1.0f - omega, src = 1.0f - 0.5f * omega;
+  const CT even = omega * (drho - 1.5f * rho * usq), orho = omega * rho;
+  f[0] = keep * f[0] + K(lb_w[0]) * (force ? even - 3.0f * src * uF : even);
+#define COLLIDE_BGK_PAIR(i, o)                                                    \
+  {                                                                               \
+    const CT cu = LB_CDOT(i, u);                                                  \
+    CT sym = K(lb_w[i]) * even + K(4.5 * lb_w[i]) * orho * (cu * cu);             \
+    CT odd = K(3.0 * lb_w[i]) * orho * cu;                                        \
+    if (force) {                                                                  \
+      const CT cF = LB_CDOT(i, F);                                                \
+      sym += K(lb_w[i]) * src * (9.0f * cu * cF - 3.0f * uF);                     \
+      odd += K(3.0 * lb_w[i]) * src * cF;                                         \
+    }                                                                             \
+    f[i] = keep * f[i] + (sym + odd);                                             \
+    f[o] = keep * f[o] + (sym - odd);                                             \
   }
-  LB_FOR_EACH(COLLIDE_BGK_DIR)
-#undef COLLIDE_BGK_DIR
+  COLLIDE_FOR_EACH_PAIR(COLLIDE_BGK_PAIR)
+#undef COLLIDE_BGK_PAIR
 }
 
 /* ---- TRT ---- */
@@ -132,17 +142,17 @@ __attribute__((always_inline)) static inline CT CT_FN(collide_trt_omega_minus)(C
  * Momentum: sum c (f- relaxation) = omega- F/2 and sum c S- = (1 - omega-/2) F,
  * so the gain is F whatever omega-. */
 __attribute__((always_inline)) static inline void CT_FN(collide_trt)(CT f[LB_Q],
-                                                              const collide_params_t *p, int les) {
+                                                              const collide_params_t *p, int les,
+                                                              int force) {
   CT drho, j[3];
   CT_FN(collide_moments)(f, &drho, j);
-  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p);
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p, force);
   const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq, uF = m.uF;
   /* Non-equilibrium halves of each pair; the rest population is its own
    * opposite, symmetric only. */
   const CT np0 = f[0] - K(lb_w[0]) * (drho - rho * 1.5f * usq);
 #define COLLIDE_TRT_NEQ(i, o)                                                        \
-  const CT cu_##i = lb_c[i][0] * u[0] + lb_c[i][1] * u[1] + lb_c[i][2] * u[2];   \
-  const CT cF_##i = lb_c[i][0] * F[0] + lb_c[i][1] * F[1] + lb_c[i][2] * F[2];   \
+  const CT cu_##i = LB_CDOT(i, u);                                               \
   const CT np_##i =                                                              \
       0.5f * (f[i] + f[o]) - K(lb_w[i]) * (drho + rho * (4.5f * cu_##i * cu_##i - 1.5f * usq)); \
   const CT nm_##i = 0.5f * (f[i] - f[o]) - K(lb_w[i]) * rho * 3.0f * cu_##i;
@@ -168,11 +178,15 @@ __attribute__((always_inline)) static inline void CT_FN(collide_trt)(CT f[LB_Q],
   }
   const CT wm = CT_FN(collide_trt_omega_minus)(wp, p->trt_magic);
   const CT srcp = 1.0f - 0.5f * wp, srcm = 1.0f - 0.5f * wm;
-  f[0] -= wp * np0 + srcp * K(lb_w[0]) * 3.0f * uF;
+  f[0] -= force ? wp * np0 + srcp * K(lb_w[0]) * 3.0f * uF : wp * np0;
 #define COLLIDE_TRT_PAIR(i, o)                                                            \
   {                                                                                       \
-    const CT dp = srcp * K(lb_w[i]) * (9.0f * cu_##i * cF_##i - 3.0f * uF) - wp * np_##i;  \
-    const CT dm = srcm * K(lb_w[i]) * 3.0f * cF_##i - wm * nm_##i;                        \
+    CT dp = -(wp * np_##i), dm = -(wm * nm_##i);                                          \
+    if (force) {                                                                          \
+      const CT cF = LB_CDOT(i, F);                                                        \
+      dp = srcp * K(lb_w[i]) * (9.0f * cu_##i * cF - 3.0f * uF) + dp;                     \
+      dm = srcm * K(lb_w[i]) * 3.0f * cF + dm;                                            \
+    }                                                                                     \
     f[i] += dp + dm;                                                                      \
     f[o] += dp - dm;                                                                      \
   }
@@ -206,13 +220,15 @@ __attribute__((always_inline)) static inline void CT_FN(collide_trt)(CT f[LB_Q],
  * second-order Hermite parts w_i [3 c.F + 9/2 (c c - I/3) : X].
  * Conserved moments: rho does not change; j gains exactly F (its relaxation
  * -s (j - rho u) = s F/2 and its source (1 - s/2) F add up to F for any s).
+ * Without force F is zero and its terms are still evaluated (a few dozen
+ * operations on zeros: MRT is not the operator of the paper scenes).
  *
  * Moments and back-transform are written out over the nine opposite pairs:
  * even moments are sums of pair sums, odd moments of pair differences, which
  * is the cheap form of the two 19 x 19 products (under 200 flops for the
  * whole collision instead of 2 x 361 multiply-adds). */
 __attribute__((always_inline)) static inline void CT_FN(collide_mrt_with_rates)(
-    CT f[LB_Q], const collide_params_t *p, int les, const collide_mrt_rates_t *r) {
+    CT f[LB_Q], const collide_params_t *p, int les, int force, const collide_mrt_rates_t *r) {
   /* Pair sums s and differences d: X, Y, Z the axes; A (1,1,0), B (1,-1,0),
    * C (1,0,1), D (1,0,-1), E (0,1,1), G (0,1,-1) the diagonals. */
   const CT f0 = f[0];
@@ -243,7 +259,7 @@ __attribute__((always_inline)) static inline void CT_FN(collide_mrt_with_rates)(
   const CT pxy = sA - sB, pxz = sC - sD, pyz = sE - sG;
   const CT mx = dA + dB - dC - dD, my = -dA + dB + dE + dG, mz = dC - dD - dE + dG;
 
-  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, (const CT[3]){jx, jy, jz}, p);
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, (const CT[3]){jx, jy, jz}, p, force);
   const CT rho = m.rho, *F = m.F, *u = m.u;
   const CT ru[3] = {rho * u[0], rho * u[1], rho * u[2]};
   const CT Txx = ru[0] * u[0], Tyy = ru[1] * u[1], Tzz = ru[2] * u[2];
@@ -326,10 +342,11 @@ __attribute__((always_inline)) static inline void CT_FN(collide_mrt_with_rates)(
  * wall exactly halfway, as for TRT); with p->trt_magic = 0, the paper's odd
  * rates s_q = 1.2, s_m = 1.98. */
 __attribute__((always_inline)) static inline void CT_FN(collide_mrt)(CT f[LB_Q],
-                                                              const collide_params_t *p, int les) {
+                                                              const collide_params_t *p, int les,
+                                                              int force) {
   collide_mrt_rates_t r = collide_mrt_dhumieres;
   r.magic = p->trt_magic;
-  CT_FN(collide_mrt_with_rates)(f, p, les, &r);
+  CT_FN(collide_mrt_with_rates)(f, p, les, force, &r);
 }
 
 /* ---- regularized BGK ---- */
@@ -352,35 +369,30 @@ __attribute__((always_inline)) static inline void CT_FN(collide_mrt)(CT f[LB_Q],
  * BGK. The Smagorinsky rate is taken from |P|, the same corrected flux. */
 __attribute__((always_inline)) static inline void CT_FN(collide_regularized)(CT f[LB_Q],
                                                                       const collide_params_t *p,
-                                                                      int les) {
-  CT drho = 0, jx = 0, jy = 0, jz = 0;
-  CT Pxx = 0, Pyy = 0, Pzz = 0, Pxy = 0, Pyz = 0, Pxz = 0;
-#define COLLIDE_REG_MOMENTS(i)                              \
-  drho += f[i];                                             \
-  jx += lb_c[i][0] * f[i];                                  \
-  jy += lb_c[i][1] * f[i];                                  \
-  jz += lb_c[i][2] * f[i];                                  \
-  Pxx += lb_c[i][0] * lb_c[i][0] * f[i];                    \
-  Pyy += lb_c[i][1] * lb_c[i][1] * f[i];                    \
-  Pzz += lb_c[i][2] * lb_c[i][2] * f[i];                    \
-  Pxy += lb_c[i][0] * lb_c[i][1] * f[i];                    \
-  Pyz += lb_c[i][1] * lb_c[i][2] * f[i];                    \
-  Pxz += lb_c[i][0] * lb_c[i][2] * f[i];
-  LB_FOR_EACH(COLLIDE_REG_MOMENTS)
-#undef COLLIDE_REG_MOMENTS
+                                                                      int les, int force) {
+  CT drho, j[3];
+  CT_FN(collide_moments)(f, &drho, j);
+  /* Pi = sum f c c: the pair sums, each direction's c c written out. */
+  const CT sX = f[1] + f[2], sY = f[3] + f[4], sZ = f[5] + f[6];
+  const CT sA = f[7] + f[8], sB = f[9] + f[10], sC = f[11] + f[12];
+  const CT sD = f[13] + f[14], sE = f[15] + f[16], sG = f[17] + f[18];
+  const CT Pxx = sX + sA + sB + sC + sD, Pyy = sY + sA + sB + sE + sG;
+  const CT Pzz = sZ + sC + sD + sE + sG;
+  const CT Pxy = sA - sB, Pxz = sC - sD, Pyz = sE - sG;
   /* Stored moments of f - w: the rest state's Pi is cs^2 I. */
-  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, (const CT[3]){jx, jy, jz}, p);
+  const CT_FN(collide_flow_t) m = CT_FN(collide_flow)(drho, j, p, force);
   const CT rho = m.rho, *F = m.F, *u = m.u, usq = m.usq;
   const CT UFxx = 2.0f * u[0] * F[0], UFyy = 2.0f * u[1] * F[1], UFzz = 2.0f * u[2] * F[2];
   const CT Xxy = u[0] * F[1] + u[1] * F[0], Xyz = u[1] * F[2] + u[2] * F[1],
                Xxz = u[0] * F[2] + u[2] * F[0];
   const CT rcs2 = drho * K(LB_CS2);
-  const CT nxx = Pxx - rho * u[0] * u[0] - rcs2 + 0.5f * UFxx;
-  const CT nyy = Pyy - rho * u[1] * u[1] - rcs2 + 0.5f * UFyy;
-  const CT nzz = Pzz - rho * u[2] * u[2] - rcs2 + 0.5f * UFzz;
-  const CT nxy = Pxy - rho * u[0] * u[1] + 0.5f * Xxy;
-  const CT nyz = Pyz - rho * u[1] * u[2] + 0.5f * Xyz;
-  const CT nxz = Pxz - rho * u[0] * u[2] + 0.5f * Xxz;
+#define COLLIDE_WITH_FORCE(a, b) (force ? (a) + (b) : (a))
+  const CT nxx = COLLIDE_WITH_FORCE(Pxx - rho * u[0] * u[0] - rcs2, 0.5f * UFxx);
+  const CT nyy = COLLIDE_WITH_FORCE(Pyy - rho * u[1] * u[1] - rcs2, 0.5f * UFyy);
+  const CT nzz = COLLIDE_WITH_FORCE(Pzz - rho * u[2] * u[2] - rcs2, 0.5f * UFzz);
+  const CT nxy = COLLIDE_WITH_FORCE(Pxy - rho * u[0] * u[1], 0.5f * Xxy);
+  const CT nyz = COLLIDE_WITH_FORCE(Pyz - rho * u[1] * u[2], 0.5f * Xyz);
+  const CT nxz = COLLIDE_WITH_FORCE(Pxz - rho * u[0] * u[2], 0.5f * Xxz);
   CT omega = p->omega;
   if (les)
     omega = CT_FN(collide_les_omega_pi)(CT_SQRT(nxx * nxx + nyy * nyy + nzz * nzz +
@@ -388,22 +400,28 @@ __attribute__((always_inline)) static inline void CT_FN(collide_regularized)(CT 
                                  rho, p->omega, p->smagorinsky);
   /* The post-collision second-order non-equilibrium, times 9/2 = 1/(2 cs^4). */
   const CT k = 1.0f - omega;
-  const CT txx = 4.5f * (k * nxx + 0.5f * UFxx), tyy = 4.5f * (k * nyy + 0.5f * UFyy),
-               tzz = 4.5f * (k * nzz + 0.5f * UFzz);
-  const CT txy = 9.0f * (k * nxy + 0.5f * Xxy), tyz = 9.0f * (k * nyz + 0.5f * Xyz),
-               txz = 9.0f * (k * nxz + 0.5f * Xxz); /* doubled: c_a c_b T_ab counts ab and ba */
+  const CT txx = 4.5f * COLLIDE_WITH_FORCE(k * nxx, 0.5f * UFxx),
+           tyy = 4.5f * COLLIDE_WITH_FORCE(k * nyy, 0.5f * UFyy),
+           tzz = 4.5f * COLLIDE_WITH_FORCE(k * nzz, 0.5f * UFzz);
+  /* doubled: c_a c_b T_ab counts ab and ba */
+  const CT txy = 9.0f * COLLIDE_WITH_FORCE(k * nxy, 0.5f * Xxy),
+           tyz = 9.0f * COLLIDE_WITH_FORCE(k * nyz, 0.5f * Xyz),
+           txz = 9.0f * COLLIDE_WITH_FORCE(k * nxz, 0.5f * Xxz);
   const CT ttr = K(LB_CS2) * (txx + tyy + tzz);
-#define COLLIDE_REG_DIR(i)                                                                  \
-  {                                                                                         \
-    const CT cu = lb_c[i][0] * u[0] + lb_c[i][1] * u[1] + lb_c[i][2] * u[2];            \
-    const CT cF = lb_c[i][0] * F[0] + lb_c[i][1] * F[1] + lb_c[i][2] * F[2];            \
-    const CT qt = lb_c[i][0] * lb_c[i][0] * txx + lb_c[i][1] * lb_c[i][1] * tyy +       \
-                      lb_c[i][2] * lb_c[i][2] * tzz + lb_c[i][0] * lb_c[i][1] * txy +       \
-                      lb_c[i][1] * lb_c[i][2] * tyz + lb_c[i][0] * lb_c[i][2] * txz - ttr;  \
-    f[i] = K(lb_w[i]) * (drho + rho * (3.0f * cu + 4.5f * cu * cu - 1.5f * usq) + 1.5f * cF + qt); \
+  f[0] = K(lb_w[0]) * (drho - rho * 1.5f * usq - ttr);
+  /* A pair shares the even part (c c : T is even) and flips the odd one. */
+#define COLLIDE_REG_PAIR(i, o)                                                          \
+  {                                                                                     \
+    const CT cu = LB_CDOT(i, u);                                                        \
+    const CT qt = LB_CC(i, txx, tyy, tzz, txy, tyz, txz) - ttr;                         \
+    const CT even = drho + rho * (4.5f * cu * cu - 1.5f * usq) + qt;                    \
+    const CT odd = force ? rho * 3.0f * cu + 1.5f * LB_CDOT(i, F) : rho * 3.0f * cu;    \
+    f[i] = K(lb_w[i]) * (even + odd);                                                   \
+    f[o] = K(lb_w[i]) * (even - odd);                                                   \
   }
-  LB_FOR_EACH(COLLIDE_REG_DIR)
-#undef COLLIDE_REG_DIR
+  COLLIDE_FOR_EACH_PAIR(COLLIDE_REG_PAIR)
+#undef COLLIDE_REG_PAIR
+#undef COLLIDE_WITH_FORCE
 }
 
 #undef CT_SQRT2

@@ -39,6 +39,52 @@ static const int lb_face[3][2][5] = {
   X(0) X(1) X(2) X(3) X(4) X(5) X(6) X(7) X(8) X(9) X(10) X(11) X(12) X(13) X(14) X(15) \
   X(16) X(17) X(18)
 
+/* c_i . v and c_i c_i : T written out for each direction i (a literal), so
+ * that a kernel holds no multiplications by the zero components of c_i: the
+ * compiler may not drop x * 0.0 (it is -0 or NaN for some x), and such terms
+ * made up most of the arithmetic of the sweeps. T is symmetric, given by its
+ * six components; its off-diagonal ones count once. */
+#define LB_CDOT(i, v) LB_CDOT_##i(v)
+#define LB_CC(i, xx, yy, zz, xy, yz, xz) LB_CC_##i(xx, yy, zz, xy, yz, xz)
+#define LB_CDOT_0(v) (0)
+#define LB_CDOT_1(v) ((v)[0])
+#define LB_CDOT_2(v) (-(v)[0])
+#define LB_CDOT_3(v) ((v)[1])
+#define LB_CDOT_4(v) (-(v)[1])
+#define LB_CDOT_5(v) ((v)[2])
+#define LB_CDOT_6(v) (-(v)[2])
+#define LB_CDOT_7(v) ((v)[0] + (v)[1])
+#define LB_CDOT_8(v) (-(v)[0] - (v)[1])
+#define LB_CDOT_9(v) ((v)[0] - (v)[1])
+#define LB_CDOT_10(v) (-(v)[0] + (v)[1])
+#define LB_CDOT_11(v) ((v)[0] + (v)[2])
+#define LB_CDOT_12(v) (-(v)[0] - (v)[2])
+#define LB_CDOT_13(v) ((v)[0] - (v)[2])
+#define LB_CDOT_14(v) (-(v)[0] + (v)[2])
+#define LB_CDOT_15(v) ((v)[1] + (v)[2])
+#define LB_CDOT_16(v) (-(v)[1] - (v)[2])
+#define LB_CDOT_17(v) ((v)[1] - (v)[2])
+#define LB_CDOT_18(v) (-(v)[1] + (v)[2])
+#define LB_CC_0(xx, yy, zz, xy, yz, xz) (0)
+#define LB_CC_1(xx, yy, zz, xy, yz, xz) (xx)
+#define LB_CC_2(xx, yy, zz, xy, yz, xz) (xx)
+#define LB_CC_3(xx, yy, zz, xy, yz, xz) (yy)
+#define LB_CC_4(xx, yy, zz, xy, yz, xz) (yy)
+#define LB_CC_5(xx, yy, zz, xy, yz, xz) (zz)
+#define LB_CC_6(xx, yy, zz, xy, yz, xz) (zz)
+#define LB_CC_7(xx, yy, zz, xy, yz, xz) (xx + yy + xy)
+#define LB_CC_8(xx, yy, zz, xy, yz, xz) (xx + yy + xy)
+#define LB_CC_9(xx, yy, zz, xy, yz, xz) (xx + yy - xy)
+#define LB_CC_10(xx, yy, zz, xy, yz, xz) (xx + yy - xy)
+#define LB_CC_11(xx, yy, zz, xy, yz, xz) (xx + zz + xz)
+#define LB_CC_12(xx, yy, zz, xy, yz, xz) (xx + zz + xz)
+#define LB_CC_13(xx, yy, zz, xy, yz, xz) (xx + zz - xz)
+#define LB_CC_14(xx, yy, zz, xy, yz, xz) (xx + zz - xz)
+#define LB_CC_15(xx, yy, zz, xy, yz, xz) (yy + zz + yz)
+#define LB_CC_16(xx, yy, zz, xy, yz, xz) (yy + zz + yz)
+#define LB_CC_17(xx, yy, zz, xy, yz, xz) (yy + zz - yz)
+#define LB_CC_18(xx, yy, zz, xy, yz, xz) (yy + zz - yz)
+
 /* f^eq_i(rho, u) of the paper's Eq. 2, for all i. */
 static inline void lb_equilibrium(double rho, const double u[3], double feq[LB_Q]) {
   const double usq = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];

@@ -153,80 +153,118 @@ void lbm_free(lbm_t **lb) {
 }
 
 /* The two sweeps of the AA pattern, instantiated for every collision operator
- * with and without the Smagorinsky model (LES is a compile-time constant, so
- * the plain kernels carry no trace of it).
+ * with and without the Smagorinsky model (op and les are compile-time
+ * constants in each instance, so the plain kernels carry no trace of LES).
  *
  * Even step on planes [x0, x1): collide in place, post-collision population i
  * stored in slot opp(i) of the same cell.
  * Odd step: pull population i from slot opp(i) of cell n - c_i, collide, push
  * it to slot i of cell n + c_i. Each cell reads and writes only its own set of
- * slots, so neither loop carries a dependency. */
-#define DEFINE_SWEEPS(op, les)                                                        \
-  static void even_##op##_##les(lbm_t *lb, int x0, int x1) {                          \
-    lb_real_t *restrict f = lb->fd->f;                                                \
-    const size_t N = lb->fd->ncell;                                                   \
-    const collide_params_t cp = lb->cp;                                               \
-    for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {                \
-      const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s]; \
-      _Pragma("omp simd") for (size_t n = first; n < last; ++n) {                     \
-        lb_real_t c[LB_Q];                                                            \
-        LB_FOR_EACH(EVEN_LOAD)                                                        \
-        COLLIDE_REAL(collide_##op)(c, &cp, les);                                      \
-        LB_FOR_EACH(EVEN_STORE)                                                       \
-      }                                                                               \
-    }                                                                                 \
-  }                                                                                   \
-  static void odd_##op##_##les(lbm_t *lb, int x0, int x1) {                           \
-    lb_real_t *restrict f = lb->fd->f;                                                \
-    const size_t N = lb->fd->ncell;                                                   \
-    const collide_params_t cp = lb->cp;                                               \
-    ptrdiff_t off[LB_Q];                                                              \
-    for (int i = 0; i < LB_Q; ++i)                                                    \
-      off[i] = lb->fd->off[i];                                                        \
-    for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {                \
-      const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s]; \
-      _Pragma("omp simd") for (size_t n = first; n < last; ++n) {                     \
-        lb_real_t c[LB_Q];                                                            \
-        LB_FOR_EACH(ODD_LOAD)                                                         \
-        COLLIDE_REAL(collide_##op)(c, &cp, les);                                      \
-        LB_FOR_EACH(ODD_STORE)                                                        \
-      }                                                                               \
-    }                                                                                 \
+ * slots, so neither loop carries a dependency: ivdep says so. (Not "omp simd":
+ * GCC privatises the cell's array c per SIMD lane, cannot vectorise the stores
+ * into it and leaves the whole sweep scalar.) */
+#ifdef __clang__
+#define SWEEP_CELLS _Pragma("omp simd")
+#else
+#define SWEEP_CELLS _Pragma("GCC ivdep")
+#endif
+
+__attribute__((always_inline)) static inline void collide_cell(lb_real_t c[LB_Q],
+                                                               const collide_params_t *cp,
+                                                               collide_kind_t op, int les,
+                                                               int force) {
+  switch (op) {
+  case COLLIDE_BGK: COLLIDE_REAL(collide_bgk)(c, cp, les, force); break;
+  case COLLIDE_TRT: COLLIDE_REAL(collide_trt)(c, cp, les, force); break;
+  case COLLIDE_MRT: COLLIDE_REAL(collide_mrt)(c, cp, les, force); break;
+  default: COLLIDE_REAL(collide_regularized)(c, cp, les, force); break;
   }
+}
 
 #define EVEN_LOAD(i) c[i] = f[(size_t)(i) * N + n];
 #define EVEN_STORE(i) f[(size_t)lb_opp[i] * N + n] = c[i];
 #define ODD_LOAD(i) c[i] = f[(size_t)lb_opp[i] * N + n - off[i]];
 #define ODD_STORE(i) f[(size_t)(i) * N + n + off[i]] = c[i];
 
-DEFINE_SWEEPS(bgk, 0)
-DEFINE_SWEEPS(bgk, 1)
-DEFINE_SWEEPS(trt, 0)
-DEFINE_SWEEPS(trt, 1)
-DEFINE_SWEEPS(mrt, 0)
-DEFINE_SWEEPS(mrt, 1)
-DEFINE_SWEEPS(regularized, 0)
-DEFINE_SWEEPS(regularized, 1)
+__attribute__((always_inline)) static inline void even_sweep(lbm_t *lb, int x0, int x1,
+                                                             collide_kind_t op, int les, int force) {
+  lb_real_t *restrict f = lb->fd->f;
+  const size_t N = lb->fd->ncell;
+  const collide_params_t cp = lb->cp;
+  for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {
+    const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s];
+  SWEEP_CELLS
+    for (size_t n = first; n < last; ++n) {
+      lb_real_t c[LB_Q];
+      LB_FOR_EACH(EVEN_LOAD)
+      collide_cell(c, &cp, op, les, force);
+      LB_FOR_EACH(EVEN_STORE)
+    }
+  }
+}
+
+__attribute__((always_inline)) static inline void odd_sweep(lbm_t *lb, int x0, int x1,
+                                                            collide_kind_t op, int les, int force) {
+  lb_real_t *restrict f = lb->fd->f;
+  const size_t N = lb->fd->ncell;
+  const collide_params_t cp = lb->cp;
+  ptrdiff_t off[LB_Q];
+  for (int i = 0; i < LB_Q; ++i)
+    off[i] = lb->fd->off[i];
+  for (size_t s = lb->plane_span[x0]; s < lb->plane_span[x1]; ++s) {
+    const size_t first = lb->span_first[s], last = first + (size_t)lb->span_len[s];
+  SWEEP_CELLS
+    for (size_t n = first; n < last; ++n) {
+      lb_real_t c[LB_Q];
+      LB_FOR_EACH(ODD_LOAD)
+      collide_cell(c, &cp, op, les, force);
+      LB_FOR_EACH(ODD_STORE)
+    }
+  }
+}
+
+#define DEFINE_SWEEPS(name, op, les, force)                                             \
+  static void even_##name##_##les##force(lbm_t *lb, int x0, int x1) {                    \
+    even_sweep(lb, x0, x1, op, les, force);                                              \
+  }                                                                                      \
+  static void odd_##name##_##les##force(lbm_t *lb, int x0, int x1) {                     \
+    odd_sweep(lb, x0, x1, op, les, force);                                               \
+  }
+#define DEFINE_OPERATOR_SWEEPS(name, op) \
+  DEFINE_SWEEPS(name, op, 0, 0) DEFINE_SWEEPS(name, op, 0, 1) \
+  DEFINE_SWEEPS(name, op, 1, 0) DEFINE_SWEEPS(name, op, 1, 1)
+
+DEFINE_OPERATOR_SWEEPS(bgk, COLLIDE_BGK)
+DEFINE_OPERATOR_SWEEPS(trt, COLLIDE_TRT)
+DEFINE_OPERATOR_SWEEPS(mrt, COLLIDE_MRT)
+DEFINE_OPERATOR_SWEEPS(regularized, COLLIDE_REGULARIZED)
 
 typedef void (*sweep_fn)(lbm_t *lb, int x0, int x1);
 
-/* Indexed by operator, then by the Smagorinsky flag. */
+#define OPERATOR_SWEEPS(name)                                                        \
+  {{{even_##name##_00, odd_##name##_00}, {even_##name##_01, odd_##name##_01}},       \
+   {{even_##name##_10, odd_##name##_10}, {even_##name##_11, odd_##name##_11}}}
+
+/* Indexed by operator, the Smagorinsky flag and the force flag. */
 static const struct {
   sweep_fn even, odd;
-} sweeps[COLLIDE_NKINDS][2] = {
-    [COLLIDE_BGK] = {{even_bgk_0, odd_bgk_0}, {even_bgk_1, odd_bgk_1}},
-    [COLLIDE_TRT] = {{even_trt_0, odd_trt_0}, {even_trt_1, odd_trt_1}},
-    [COLLIDE_MRT] = {{even_mrt_0, odd_mrt_0}, {even_mrt_1, odd_mrt_1}},
-    [COLLIDE_REGULARIZED] = {{even_regularized_0, odd_regularized_0},
-                             {even_regularized_1, odd_regularized_1}},
+} sweeps[COLLIDE_NKINDS][2][2] = {
+    [COLLIDE_BGK] = OPERATOR_SWEEPS(bgk),
+    [COLLIDE_TRT] = OPERATOR_SWEEPS(trt),
+    [COLLIDE_MRT] = OPERATOR_SWEEPS(mrt),
+    [COLLIDE_REGULARIZED] = OPERATOR_SWEEPS(regularized),
 };
 
+static int has_force(const collide_params_t *cp) {
+  return cp->g[0] != 0.0 || cp->g[1] != 0.0 || cp->g[2] != 0.0;
+}
+
 static void even_planes(lbm_t *lb, int x0, int x1) {
-  sweeps[lb->cp.kind][lb->cp.smagorinsky > 0].even(lb, x0, x1);
+  sweeps[lb->cp.kind][lb->cp.smagorinsky > 0][has_force(&lb->cp)].even(lb, x0, x1);
 }
 
 static void odd_planes(lbm_t *lb, int x0, int x1) {
-  sweeps[lb->cp.kind][lb->cp.smagorinsky > 0].odd(lb, x0, x1);
+  sweeps[lb->cp.kind][lb->cp.smagorinsky > 0][has_force(&lb->cp)].odd(lb, x0, x1);
 }
 
 static void fill_planes(lbm_t *lb, int x0, int x1) {

@@ -24,10 +24,10 @@ static collide_params_t params(collide_kind_t kind, double omega, const double g
 static void collide(double f[LB_Q], const collide_params_t *p, int les) {
   lb_cell_shift(f, -1.0);
   switch (p->kind) {
-  case COLLIDE_BGK: collide_bgk(f, p, les); break;
-  case COLLIDE_TRT: collide_trt(f, p, les); break;
-  case COLLIDE_MRT: collide_mrt(f, p, les); break;
-  case COLLIDE_REGULARIZED: collide_regularized(f, p, les); break;
+  case COLLIDE_BGK: collide_bgk(f, p, les, 1); break;
+  case COLLIDE_TRT: collide_trt(f, p, les, 1); break;
+  case COLLIDE_MRT: collide_mrt(f, p, les, 1); break;
+  case COLLIDE_REGULARIZED: collide_regularized(f, p, les, 1); break;
   case COLLIDE_NKINDS: break;
   }
   lb_cell_shift(f, 1.0);
@@ -56,6 +56,63 @@ static void flux(const double f[LB_Q], double pi[3][3]) {
       pi[a][b] = 0.0;
       for (int i = 0; i < LB_Q; ++i)
         pi[a][b] += f[i] * lb_c[i][a] * lb_c[i][b];
+    }
+}
+
+/* ---- the sweeps' forms against the textbook ones ---- */
+
+/* The pair form of BGK with Guo's source is the textbook per-direction
+ * update f_i += omega (feq_i - f_i) + (1 - omega/2) w_i [3 (c_i - u) + 9 (c_i . u) c_i] . F. */
+static void test_bgk_is_textbook_bgk(void **state) {
+  (void)state;
+  const double g[3] = {2e-5, -1e-5, 3e-6};
+  const collide_params_t p = params(COLLIDE_BGK, 1.3, g, 0.0);
+  double f[LB_Q], ref[LB_Q], feq[LB_Q], rho, j[3], u[3], F[3];
+  perturbed_state(f);
+  lb_moments(f, &rho, j);
+  for (int a = 0; a < 3; ++a) {
+    F[a] = rho * g[a];
+    u[a] = (j[a] + 0.5 * F[a]) / rho;
+  }
+  lb_equilibrium(rho, u, feq);
+  for (int i = 0; i < LB_Q; ++i) {
+    double cu = 0.0, cF = 0.0, uF = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      cu += lb_c[i][a] * u[a];
+      cF += lb_c[i][a] * F[a];
+      uF += u[a] * F[a];
+    }
+    ref[i] = f[i] + p.omega * (feq[i] - f[i]) +
+             (1.0 - 0.5 * p.omega) * lb_w[i] * (3.0 * (cF - uF) + 9.0 * cu * cF);
+  }
+  collide(f, &p, 0);
+  assert_true(max_diff(f, ref) < 1e-15);
+}
+
+/* Without a body force the sweeps run each operator's force-free form: the
+ * same collision as the forced one at g = 0, to round-off. */
+static void test_force_free_forms(void **state) {
+  (void)state;
+  const double zero[3] = {0, 0, 0};
+  for (int k = 0; k < COLLIDE_NKINDS; ++k)
+    for (int les = 0; les <= 1; ++les) {
+      const collide_params_t p = params((collide_kind_t)k, 1.0 / 0.53, zero, les ? 0.17 : 0.0);
+      double forced[LB_Q], free_[LB_Q];
+      perturbed_state(forced);
+      perturbed_state(free_);
+      lb_cell_shift(forced, -1.0);
+      lb_cell_shift(free_, -1.0);
+      switch (p.kind) {
+      case COLLIDE_BGK: collide_bgk(forced, &p, les, 1); collide_bgk(free_, &p, les, 0); break;
+      case COLLIDE_TRT: collide_trt(forced, &p, les, 1); collide_trt(free_, &p, les, 0); break;
+      case COLLIDE_MRT: collide_mrt(forced, &p, les, 1); collide_mrt(free_, &p, les, 0); break;
+      case COLLIDE_REGULARIZED:
+        collide_regularized(forced, &p, les, 1);
+        collide_regularized(free_, &p, les, 0);
+        break;
+      case COLLIDE_NKINDS: break;
+      }
+      assert_true(max_diff(forced, free_) < 1e-16);
     }
 }
 
@@ -158,7 +215,7 @@ static void test_trt_reference_and_bgk_limit(void **state) {
     for (int les = 0; les <= 1; ++les) {
       perturbed_state(f);
       perturbed_state(ref);
-      ON_FULL(f, collide_trt(f, &p, les));
+      ON_FULL(f, collide_trt(f, &p, les, 1));
       trt_reference(ref, &p, les);
       worst_ref = fmax(worst_ref, max_diff(f, ref));
     }
@@ -168,8 +225,8 @@ static void test_trt_reference_and_bgk_limit(void **state) {
     pb.kind = COLLIDE_BGK;
     perturbed_state(f);
     perturbed_state(ref);
-    ON_FULL(f, collide_trt(f, &p, 0));
-    ON_FULL(ref, collide_bgk(ref, &pb, 0));
+    ON_FULL(f, collide_trt(f, &p, 0, 1));
+    ON_FULL(ref, collide_bgk(ref, &pb, 0, 1));
     worst_bgk = fmax(worst_bgk, max_diff(f, ref));
   }
   mpi_test_print("TRT against its definition (LES off and on) %.1e, against BGK at "
@@ -281,7 +338,7 @@ static void test_mrt_matrix_form(void **state) {
         double f[LB_Q], ref[LB_Q];
         perturbed_state(f);
         perturbed_state(ref);
-        ON_FULL(f, collide_mrt(f, &p, les));
+        ON_FULL(f, collide_mrt(f, &p, les, 1));
         mrt_reference(ref, &p, les, &r);
         worst[les] = fmax(worst[les], max_diff(f, ref));
       }
@@ -304,15 +361,15 @@ static void test_mrt_limits(void **state) {
                                      .s_q = omega, .s_m = omega, .magic = 0.0};
     perturbed_state(f);
     perturbed_state(ref);
-    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, &all));
-    ON_FULL(ref, collide_bgk(ref, &p, 0));
+    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, 1, &all));
+    ON_FULL(ref, collide_bgk(ref, &p, 0, 1));
     worst_bgk = fmax(worst_bgk, max_diff(f, ref));
     const collide_mrt_rates_t two = {.s_e = omega, .s_eps = omega, .s_pi = omega,
                                      .magic = p.trt_magic};
     perturbed_state(f);
     perturbed_state(ref);
-    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, &two));
-    ON_FULL(ref, collide_trt(ref, &p, 0));
+    ON_FULL(f, collide_mrt_with_rates(f, &p, 0, 1, &two));
+    ON_FULL(ref, collide_trt(ref, &p, 0, 1));
     worst_trt = fmax(worst_trt, max_diff(f, ref));
   }
   mpi_test_print("MRT with one rate against BGK %.1e, with two rates against TRT %.1e\n",
@@ -354,12 +411,12 @@ static void test_regularized_is_bgk_on_projection(void **state) {
     perturbed_state(f);
     hermite_projection(f, g, ref);
     perturbed_state(raw);
-    ON_FULL(f, collide_regularized(f, &p, 0));
-    ON_FULL(ref, collide_bgk(ref, &p, 0));
+    ON_FULL(f, collide_regularized(f, &p, 0, 1));
+    ON_FULL(ref, collide_bgk(ref, &p, 0, 1));
     worst = fmax(worst, max_diff(f, ref));
     /* Up to second order the projection changes nothing: the same momentum
      * flux as BGK on the unprojected populations. */
-    ON_FULL(raw, collide_bgk(raw, &p, 0));
+    ON_FULL(raw, collide_bgk(raw, &p, 0, 1));
     flux(f, pf);
     flux(raw, pr);
     for (int a = 0; a < 3; ++a)
@@ -375,8 +432,8 @@ static void test_regularized_is_bgk_on_projection(void **state) {
     double f[LB_Q], ref[LB_Q];
     perturbed_state(f);
     hermite_projection(f, zero, ref);
-    ON_FULL(f, collide_regularized(f, &p, 1));
-    ON_FULL(ref, collide_bgk(ref, &p, 1));
+    ON_FULL(f, collide_regularized(f, &p, 1, 1));
+    ON_FULL(ref, collide_bgk(ref, &p, 1, 1));
     worst = fmax(worst, max_diff(f, ref));
   }
   mpi_test_print("regularized against BGK on the projection (LES off and on) %.1e; flux "
@@ -566,6 +623,8 @@ static void test_taylor_green_decay(void **state) {
 }
 
 static const struct CMUnitTest tests[] = {
+    cmocka_unit_test(test_bgk_is_textbook_bgk),
+    cmocka_unit_test(test_force_free_forms),
     cmocka_unit_test(test_conservation_and_fixed_point),
     cmocka_unit_test(test_trt_reference_and_bgk_limit),
     cmocka_unit_test(test_mrt_matrix_form),

@@ -100,7 +100,7 @@ static void test_collision_conserves_mass_and_momentum(void **state) {
   perturbed_state(f);
   lb_moments(f, &r0, j0);
   const collide_params_t p = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.5012, .g = {0, 0, 0}};
-  ON_FULL(f, collide_bgk(f, &p, 0));
+  ON_FULL(f, collide_bgk(f, &p, 0, 0));
   lb_moments(f, &r1, j1);
   assert_true(fabs(r1 - r0) < 1e-14);
   for (int a = 0; a < 3; ++a)
@@ -114,7 +114,7 @@ static void test_forced_collision_adds_force(void **state) {
   perturbed_state(f);
   lb_moments(f, &r0, j0);
   const collide_params_t p = {.kind = COLLIDE_BGK, .omega = 1.3, .g = {1e-5, -2e-5, 3e-6}};
-  ON_FULL(f, collide_bgk(f, &p, 0));
+  ON_FULL(f, collide_bgk(f, &p, 0, 1));
   lb_moments(f, &r1, j1);
   assert_true(fabs(r1 - r0) < 1e-14);
   for (int a = 0; a < 3; ++a)
@@ -129,7 +129,7 @@ static void test_equilibrium_is_fixed_point(void **state) {
   lb_equilibrium(1.01, u, feq);
   lb_equilibrium(1.01, u, f);
   const collide_params_t p = {.kind = COLLIDE_BGK, .omega = 1.7, .g = {0, 0, 0}};
-  ON_FULL(f, collide_bgk(f, &p, 0));
+  ON_FULL(f, collide_bgk(f, &p, 0, 0));
   for (int i = 0; i < LB_Q; ++i)
     assert_true(fabs(f[i] - feq[i]) < 1e-15);
 }
