@@ -62,24 +62,21 @@ __attribute__((always_inline)) static inline CT CT_FN(collide_les_omega_pi)(CT p
 
 /* Smagorinsky (Hou et al. 1996): the eddy viscosity (C dx)^2 |S|, with |S|
  * from the local non-equilibrium momentum flux pi_neq, gives the total
- * relaxation time tau = (tau0 + sqrt(tau0^2 + 18 sqrt(2) C^2 |pi_neq| / rho)) / 2. */
+ * relaxation time tau = (tau0 + sqrt(tau0^2 + 18 sqrt(2) C^2 |pi_neq| / rho)) / 2.
+ * pi_neq = sum c c f - rho cs^2 I - rho u u (the flux of the second-order
+ * equilibrium), from the pair sums of the stored populations, whose rest
+ * state carries cs^2 I. */
 __attribute__((always_inline)) static inline CT CT_FN(collide_les_omega)(
     const CT f[LB_Q], CT drho, CT rho, const CT u[3], CT omega0, CT C) {
-  CT pxx = 0, pyy = 0, pzz = 0, pxy = 0, pxz = 0, pyz = 0;
-#define COLLIDE_PI_NEQ(i)                                                              \
-  {                                                                                    \
-    const CT cu = lb_c[i][0] * u[0] + lb_c[i][1] * u[1] + lb_c[i][2] * u[2];       \
-    const CT usq_ = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];                       \
-    const CT fneq = f[i] - K(lb_w[i]) * (drho + rho * (3.0f * cu + 4.5f * cu * cu - 1.5f * usq_)); \
-    pxx += lb_c[i][0] * lb_c[i][0] * fneq;                                             \
-    pyy += lb_c[i][1] * lb_c[i][1] * fneq;                                             \
-    pzz += lb_c[i][2] * lb_c[i][2] * fneq;                                             \
-    pxy += lb_c[i][0] * lb_c[i][1] * fneq;                                             \
-    pxz += lb_c[i][0] * lb_c[i][2] * fneq;                                             \
-    pyz += lb_c[i][1] * lb_c[i][2] * fneq;                                             \
-  }
-  LB_FOR_EACH(COLLIDE_PI_NEQ)
-#undef COLLIDE_PI_NEQ
+  const CT sX = f[1] + f[2], sY = f[3] + f[4], sZ = f[5] + f[6];
+  const CT sA = f[7] + f[8], sB = f[9] + f[10], sC = f[11] + f[12];
+  const CT sD = f[13] + f[14], sE = f[15] + f[16], sG = f[17] + f[18];
+  const CT rcs2 = drho * K(LB_CS2);
+  const CT pxx = sX + sA + sB + sC + sD - rcs2 - rho * u[0] * u[0];
+  const CT pyy = sY + sA + sB + sE + sG - rcs2 - rho * u[1] * u[1];
+  const CT pzz = sZ + sC + sD + sE + sG - rcs2 - rho * u[2] * u[2];
+  const CT pxy = sA - sB - rho * u[0] * u[1], pxz = sC - sD - rho * u[0] * u[2];
+  const CT pyz = sE - sG - rho * u[1] * u[2];
   const CT pi = CT_SQRT(pxx * pxx + pyy * pyy + pzz * pzz + 2.0f * (pxy * pxy + pxz * pxz + pyz * pyz));
   return CT_FN(collide_les_omega_pi)(pi, rho, omega0, C);
 }

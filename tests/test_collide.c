@@ -62,31 +62,45 @@ static void flux(const double f[LB_Q], double pi[3][3]) {
 /* ---- the sweeps' forms against the textbook ones ---- */
 
 /* The pair form of BGK with Guo's source is the textbook per-direction
- * update f_i += omega (feq_i - f_i) + (1 - omega/2) w_i [3 (c_i - u) + 9 (c_i . u) c_i] . F. */
+ * update f_i += omega (feq_i - f_i) + (1 - omega/2) w_i [3 (c_i - u) + 9 (c_i . u) c_i] . F,
+ * and with the Smagorinsky model its rate comes from pi_neq = sum c c (f - feq). */
 static void test_bgk_is_textbook_bgk(void **state) {
   (void)state;
   const double g[3] = {2e-5, -1e-5, 3e-6};
-  const collide_params_t p = params(COLLIDE_BGK, 1.3, g, 0.0);
-  double f[LB_Q], ref[LB_Q], feq[LB_Q], rho, j[3], u[3], F[3];
-  perturbed_state(f);
-  lb_moments(f, &rho, j);
-  for (int a = 0; a < 3; ++a) {
-    F[a] = rho * g[a];
-    u[a] = (j[a] + 0.5 * F[a]) / rho;
-  }
-  lb_equilibrium(rho, u, feq);
-  for (int i = 0; i < LB_Q; ++i) {
-    double cu = 0.0, cF = 0.0, uF = 0.0;
+  for (int les = 0; les <= 1; ++les) {
+    const collide_params_t p = params(COLLIDE_BGK, 1.0 / 0.53, g, les ? 0.17 : 0.0);
+    double f[LB_Q], ref[LB_Q], feq[LB_Q], rho, j[3], u[3], F[3], pi[3][3] = {{0}};
+    perturbed_state(f);
+    lb_moments(f, &rho, j);
     for (int a = 0; a < 3; ++a) {
-      cu += lb_c[i][a] * u[a];
-      cF += lb_c[i][a] * F[a];
-      uF += u[a] * F[a];
+      F[a] = rho * g[a];
+      u[a] = (j[a] + 0.5 * F[a]) / rho;
     }
-    ref[i] = f[i] + p.omega * (feq[i] - f[i]) +
-             (1.0 - 0.5 * p.omega) * lb_w[i] * (3.0 * (cF - uF) + 9.0 * cu * cF);
+    lb_equilibrium(rho, u, feq);
+    double pinorm = 0.0;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        for (int i = 0; i < LB_Q; ++i)
+          pi[a][b] += lb_c[i][a] * lb_c[i][b] * (f[i] - feq[i]);
+        pinorm += pi[a][b] * pi[a][b];
+      }
+    const double tau0 = 1.0 / p.omega;
+    const double omega =
+        les ? 2.0 / (tau0 + sqrt(tau0 * tau0 + 18.0 * sqrt(2.0) * 0.17 * 0.17 * sqrt(pinorm) / rho))
+            : p.omega;
+    for (int i = 0; i < LB_Q; ++i) {
+      double cu = 0.0, cF = 0.0, uF = 0.0;
+      for (int a = 0; a < 3; ++a) {
+        cu += lb_c[i][a] * u[a];
+        cF += lb_c[i][a] * F[a];
+        uF += u[a] * F[a];
+      }
+      ref[i] = f[i] + omega * (feq[i] - f[i]) +
+               (1.0 - 0.5 * omega) * lb_w[i] * (3.0 * (cF - uF) + 9.0 * cu * cF);
+    }
+    collide(f, &p, les);
+    assert_true(max_diff(f, ref) < 1e-15);
   }
-  collide(f, &p, 0);
-  assert_true(max_diff(f, ref) < 1e-15);
 }
 
 /* Without a body force the sweeps run each operator's force-free form: the

@@ -45,7 +45,7 @@ for op in bgk trt mrt regularized; do
       done
       s="$run/summary.json"
       step=$(calc "$(field mlups "$s")")
-      bw=$(field update19 "$OUT/bw$np.json")
+      bw=$(field inplace_roofline "$OUT/bw$np.json")
       roof=$(calc "$bw * 1e9 / $bytes / 1e6")
       frac=$(calc "$sweep / $roof")
       printf '%-12s %-7s %5d %10s %10s %8d %9s %9s\n' $op $prec $np "$sweep" "$step" $bytes "$roof" "$frac"
@@ -53,6 +53,40 @@ for op in bgk trt mrt regularized; do
     done
   done
 done
+
+echo "== the sweep against lbmpy's generated AA kernel (BGK, tests/bench/lbmpy.sh; interleaved, the best of 3)"
+lbmpy_rows=""
+if lb=$(tests/bench/lbmpy.sh); then
+  printf '%-7s %5s %12s %12s %7s %9s\n' storage ranks "salto MLUPS" "lbmpy MLUPS" ratio roofline
+  for prec in double single; do
+    bin="$BUILD/salto"; bytes=304; lbb="$lb/bench_d"
+    [ $prec = single ] && bin="$BUILD/single/salto" && bytes=152 && lbb="$lb/bench_f"
+    for np in 1 2; do
+      best_s=0; best_l=0
+      for rep in 1 2 3; do
+        l=$(OMP_NUM_THREADS=$np OMP_PROC_BIND=close "$lbb" lbmpy_aa 256 20 1 | sed -n 's/.*kernel_MLUPS median=\([0-9.]*\).*/\1/p')
+        run="$OUT/side-$prec-$np"
+        rm -rf "$run"
+        $MPIRUN -np $np "$bin" tests/bench/box.ini output.dir="$run" collision.operator=bgk \
+          >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+        r="$run/summary.json"
+        this=$(calc "$(field fluid_cells "$r") * $(field steps "$r") / ($(field sweeps_share "$r") * $(field wall_seconds "$r")) / 1e6")
+        awk "BEGIN { exit !($this > $best_s) }" && best_s=$this
+        awk "BEGIN { exit !(${l:-0} > $best_l) }" && best_l=$l
+      done
+      roof=$(calc "$(field inplace_roofline "$OUT/bw$np.json") * 1e9 / $bytes / 1e6")
+      ratio=$(calc "$best_s / $best_l")
+      printf '%-7s %5d %12s %12s %7s %9s\n' $prec $np "$best_s" "$best_l" "$ratio" "$roof"
+      for k in "$best_s" "$best_l"; do
+        awk "BEGIN { exit !($k > $roof) }" &&
+          echo "  a kernel at $k MLUPS exceeds the probe's roofline of $roof: the probe is too weak"
+      done
+      lbmpy_rows="$lbmpy_rows{\"storage\": \"$prec\", \"ranks\": $np, \"salto_sweep_mlups\": $best_s, \"lbmpy_aa_mlups\": $best_l, \"ratio\": $ratio, \"roofline_mlups\": $roof},"
+    done
+  done
+else
+  echo "(skipped: no lbmpy harness)"
+fi
 
 echo "== features a scene does not have cost it nothing: the kernel box (no walls, grains or output), BGK float64, 2 ranks"
 s="$OUT/box-bgk-double-2/summary.json"
@@ -104,6 +138,7 @@ tests/bench/snapshots.sh || exit 1
 {
   printf '{\n  "bandwidth": [%s, %s],\n' "$(cat "$OUT/bw1.json")" "$(cat "$OUT/bw2.json")"
   printf '  "kernels": [%s],\n' "${kernels%,}"
+  printf '  "against_lbmpy": [%s],\n' "${lbmpy_rows%,}"
   printf '  "absent_features_share": %s,\n' "$absent"
   printf '  "paper_scenes": [%s],\n' "${scenes%,}"
   printf '  "snapshot_write": %s\n}\n' "$(cat "$OUT/snapshots.json")"
