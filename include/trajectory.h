@@ -49,12 +49,16 @@ int trajectory_contacts(trajectory_t *t, const coupling_contact_t *c, int n, con
                         const int *status);
 
 /* Hops of grain k (metres): the hops after its first rebound; the last one
- * may still be in the air. */
+ * may still be in the air (or have left the domain in it). Beside them, the
+ * highest centre above the invert before the first rebound (the release
+ * flight), after the first collision with a bed sphere, and overall: every
+ * reading of a "maximum hop height" (NaN where there is none). */
 typedef struct {
   int contacts;            /* collisions with bed spheres */
   int hops;
   const double *height;    /* borrowed: hops entries, the highest centre above the invert */
   const double *length;    /* borrowed: streamwise length (NaN for one still in the air) */
+  double release_height, after_contact_height, highest;
 } trajectory_hops_t;
 
 trajectory_hops_t trajectory_hops(const trajectory_t *t, int k);

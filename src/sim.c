@@ -743,6 +743,11 @@ static void saltation_print(const sim_t *s) {
     printf("; the hop after the first rose to %.3g mm above the invert", 1e3 * h.height[0]);
   if (s->o->measured_hop_height > 0)
     printf(" (measured: %.3g mm)", 1e3 * s->o->measured_hop_height);
+  if (isfinite(h.highest))
+    printf("; highest %.3g mm, %.3g mm in the release flight", 1e3 * h.highest,
+           1e3 * h.release_height);
+  if (isfinite(h.after_contact_height))
+    printf(", %.3g mm after the first bed contact", 1e3 * h.after_contact_height);
   printf("\n");
   fflush(stdout);
 }
@@ -828,6 +833,13 @@ static void json_saltation(FILE *out, const sim_t *s) {
                                                               : NAN, ",");
   json_array_mm(out, "hop_heights_mm", h.height, h.hops, ",");
   json_array_mm(out, "hop_lengths_mm", h.length, h.hops, ",");
+  fprintf(out, "    \"hop_complete\": [");
+  for (int k = 0; k < h.hops; ++k)
+    fprintf(out, "%s%s", k ? ", " : "", isfinite(h.length[k]) ? "true" : "false");
+  fprintf(out, "],\n");
+  json_number(out, "release_flight_max_mm", 1e3 * h.release_height, ",");
+  json_number(out, "after_first_contact_max_mm", 1e3 * h.after_contact_height, ",");
+  json_number(out, "highest_mm", 1e3 * h.highest, ",");
   json_number(out, "final_x_mm", 1e3 * g[0].x[0] * u->dx, ",");
   json_number(out, "final_y_mm", 1e3 * g[0].x[1] * u->dx, ",");
   json_number(out, "final_height_mm", 1e3 * (g[0].x[2] - invert_of(s->o)) * u->dx, ",");

@@ -31,6 +31,10 @@ typedef struct {
   double x_hit;            /* where the current hop began, cells */
   double vz;               /* vertical velocity at the last call */
   double top;              /* the highest centre since the last rebound, cells above the invert */
+  /* The highest centre (cells above the invert): before the first rebound
+   * (the release flight), after the first collision with a bed sphere, and
+   * over the whole record; -inf until there is one. */
+  double release_top, contact_top, overall_top;
 } hops_t;
 
 struct trajectory_s {
@@ -81,7 +85,8 @@ int trajectory_create(const units_t *u, double invert, double bed_top, const gra
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the trajectories");
   }
   for (int k = 0; k < n; ++k) {
-    t->hops[k].top = -INFINITY;
+    t->hops[k].top = t->hops[k].release_top = t->hops[k].contact_top = t->hops[k].overall_top =
+        -INFINITY;
     t->id[k] = g[k].id;
     t->radius[k] = g[k].radius * u->dx;
     t->density[k] = g[k].density * u->density;
@@ -198,6 +203,11 @@ int trajectory_contacts(trajectory_t *t, const coupling_contact_t *c, int n, con
       continue;
     const double height = g[k].x[2] - t->invert; /* cells */
     h->top = fmax(h->top, height);
+    h->overall_top = fmax(h->overall_top, height);
+    if (h->hops == 0)
+      h->release_top = fmax(h->release_top, height);
+    if (h->contacts > 0)
+      h->contact_top = fmax(h->contact_top, height);
     const int rebound = h->vz < 0 && g[k].v[2] >= 0 &&
                         height < t->bed_top + (1.0 + REBOUND_REACH) * g[k].radius &&
                         h->top - height >= REBOUND_FALL * g[k].radius;
@@ -217,8 +227,13 @@ int trajectory_contacts(trajectory_t *t, const coupling_contact_t *c, int n, con
 
 trajectory_hops_t trajectory_hops(const trajectory_t *t, int k) {
   const hops_t *h = &t->hops[k];
+  const double dx = t->u.dx;
   return (trajectory_hops_t){.contacts = h->contacts, .hops = h->hops, .height = h->height,
-                             .length = h->length};
+                             .length = h->length,
+                             .release_height = isfinite(h->release_top) ? h->release_top * dx : NAN,
+                             .after_contact_height =
+                                 isfinite(h->contact_top) ? h->contact_top * dx : NAN,
+                             .highest = isfinite(h->overall_top) ? h->overall_top * dx : NAN};
 }
 
 /* ---- the file ---- */
@@ -401,6 +416,9 @@ int trajectory_pack(const trajectory_t *t, unsigned char **buf, size_t *len) {
     put(&b, &h->x_hit, sizeof h->x_hit);
     put(&b, &h->vz, sizeof h->vz);
     put(&b, &h->top, sizeof h->top);
+    put(&b, &h->release_top, sizeof h->release_top);
+    put(&b, &h->contact_top, sizeof h->contact_top);
+    put(&b, &h->overall_top, sizeof h->overall_top);
     put(&b, h->height, (size_t)h->hops * sizeof *h->height);
     put(&b, h->length, (size_t)h->hops * sizeof *h->length);
   }
@@ -450,6 +468,9 @@ int trajectory_unpack(trajectory_t *t, const unsigned char *buf, size_t len) {
     get(&b, &h->x_hit, sizeof h->x_hit);
     get(&b, &h->vz, sizeof h->vz);
     get(&b, &h->top, sizeof h->top);
+    get(&b, &h->release_top, sizeof h->release_top);
+    get(&b, &h->contact_top, sizeof h->contact_top);
+    get(&b, &h->overall_top, sizeof h->overall_top);
     if (!b.bad && (h->hops < 0 || (size_t)h->hops > (len - b.at) / (2 * sizeof(double))))
       b.bad = 1;
     const int hops = b.bad ? 0 : h->hops;

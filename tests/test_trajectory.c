@@ -69,6 +69,43 @@ static void test_release_dip_is_no_rebound(void **state) {
                  h.hops ? 1e3 * h.height[0] : NAN);
   assert_int_equal(h.hops, 1);
   assert_true(fabs(h.height[0] - 14.5e-3) < 1e-12); /* the hop after the landing at 12 */
+  assert_true(fabs(h.release_height - 16.0e-3) < 1e-12); /* the flight before it */
+  assert_true(fabs(h.highest - 16.0e-3) < 1e-12);
+  assert_true(isnan(h.after_contact_height)); /* no collision with the bed was logged */
+  trajectory_free(&t);
+}
+
+/* The readings of a maximum hop height: released at 13, the grain rises to
+ * 15, touches a bed sphere at 12 (a logged collision, no rebound yet: it
+ * falls on), rebounds at 11.8 after a fall from 15, then rises to 18 and
+ * leaves the domain in the air. Release flight 15, after the first contact
+ * 18 (the first-contact sample at 12 included), overall 18, one open hop. */
+static void test_hop_readings(void **state) {
+  (void)state;
+  grain_t g = {.id = 1, .radius = 1.5, .density = 2.5};
+  trajectory_t *t = record_of(&g);
+  const int status = GRAIN_MOVING;
+  const double z[] = {13.0, 14.0, 15.0, 14.0, 12.0, 11.8, 13.0, 16.0, 18.0, 17.5};
+  const int n = (int)(sizeof z / sizeof z[0]);
+  for (int q = 0; q < n; ++q) {
+    g.x[0] = q;
+    g.x[2] = z[q];
+    g.v[2] = q + 1 < n ? z[q + 1] - z[q] : -0.5;
+    const coupling_contact_t touch = {
+        .step = q, .c = {.grain_id = 1, .partner_kind = GRAIN_PARTNER_SPHERE, .partner = 0}};
+    assert_int_equal(trajectory_contacts(t, &touch, q == 4, &g, &status), SALTO_OK);
+  }
+  const trajectory_hops_t h = trajectory_hops(t, 0);
+  mpi_test_print("release flight %.2f mm, after the first contact %.2f mm, highest %.2f mm, "
+                 "%d hop(s), the first %.2f mm\n", 1e3 * h.release_height,
+                 1e3 * h.after_contact_height, 1e3 * h.highest, h.hops, 1e3 * h.height[0]);
+  assert_int_equal(h.contacts, 1);
+  assert_int_equal(h.hops, 1);
+  assert_true(isnan(h.length[0])); /* still in the air */
+  assert_true(fabs(h.release_height - 15.0e-3) < 1e-12);
+  assert_true(fabs(h.after_contact_height - 18.0e-3) < 1e-12);
+  assert_true(fabs(h.highest - 18.0e-3) < 1e-12);
+  assert_true(fabs(h.height[0] - 18.0e-3) < 1e-12);
   trajectory_free(&t);
 }
 
@@ -123,6 +160,7 @@ static void test_samples_at_rest(void **state) {
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_samples_at_rest),
     cmocka_unit_test(test_hops),
+    cmocka_unit_test(test_hop_readings),
     cmocka_unit_test(test_release_dip_is_no_rebound),
 };
 
