@@ -20,6 +20,10 @@ typedef struct {
   double *weight;
   double *u;         /* inlet: 3 velocity components per link */
   double *previous;  /* convective outlet: the value sent at the last step */
+  /* Bed: the links are in plane order; those of local plane x are
+   * [plane_start[x], plane_start[x + 1]), so that the momentum exchange finds
+   * its plane without dividing each link's cell index. */
+  size_t *plane_start;
 } linkset_t;
 
 enum { SET_WALL, SET_BED, SET_INLET, SET_OUTLET, NSET };
@@ -71,6 +75,7 @@ static void linkset_free(linkset_t *s) {
   free(s->weight);
   free(s->u);
   free(s->previous);
+  free(s->plane_start);
 }
 
 /* Global coordinates of local cell index n. */
@@ -180,6 +185,20 @@ static int kind_set(unsigned char cell) {
   }
 }
 
+/* plane_start of a set whose links were added plane by plane. */
+static int index_planes(linkset_t *s, const field_t *fd) {
+  s->plane_start = malloc(((size_t)fd->nx + 1) * sizeof *s->plane_start);
+  if (!s->plane_start)
+    return err_set(SALTO_ERR_SYSTEM, "out of memory for the boundary links");
+  size_t k = 0;
+  for (int x = 0; x <= fd->nx; ++x) {
+    while (k < s->count && (ptrdiff_t)s->n[k] / fd->sx - 1 < x)
+      ++k;
+    s->plane_start[x] = k;
+  }
+  return SALTO_OK;
+}
+
 int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options_t *o,
                     boundary_t **out) {
   *out = NULL;
@@ -215,6 +234,8 @@ int boundary_create(const field_t *fd, const decomp_t *d, const boundary_options
         }
       }
   }
+  for (int g = 0; g < 2 && !rc; ++g)
+    rc = index_planes(&b->set[g][SET_BED], fd);
   if (rc) {
     boundary_free(&b);
     return rc;
@@ -292,23 +313,37 @@ void boundary_bed_rest(const boundary_t *b, double *planes) {
   memcpy(planes, b->bed_rest, 3 * (size_t)b->nx * sizeof *planes);
 }
 
-static void apply_walls(boundary_t *b, const linkset_t *s, lb_real_t *f, int odd,
-                        double *momentum) {
-  for (size_t k = 0; k < s->count; ++k) {
-    const uint32_t *g = &s->gather[8 * k + 4 * odd];
-    const double *wt = &s->weight[3 * k];
-    const double out = f[g[1]];
-    const double in = wt[0] * out + wt[1] * f[g[2]] + wt[2] * f[g[3]];
-    f[g[0]] = (lb_real_t)in;
-    if (momentum) {
-      const size_t n = s->n[k];
+/* Sends back the value of link k (wall_gather's weights) and returns it; *out: what left
+ * along the link. */
+__attribute__((always_inline)) static inline double wall_link(const linkset_t *s, size_t k,
+                                                               lb_real_t *f, int odd,
+                                                               double *out) {
+  const uint32_t *g = &s->gather[8 * k + 4 * odd];
+  const double *wt = &s->weight[3 * k];
+  *out = f[g[1]];
+  const double in = wt[0] * *out + wt[1] * f[g[2]] + wt[2] * f[g[3]];
+  f[g[0]] = (lb_real_t)in;
+  return in;
+}
+
+static void apply_walls(const linkset_t *s, lb_real_t *f, int odd) {
+  double out;
+  for (size_t k = 0; k < s->count; ++k)
+    wall_link(s, k, f, odd, &out);
+}
+
+/* The bed's links, and the momentum exchange of each into its plane: what
+ * left along c_i and what came back, less the share of the rest state at
+ * density 1 (the stored populations are already without it). The share of
+ * any other uniform density is boundary_bed_rest's, which the caller takes
+ * off. */
+static void apply_bed(const linkset_t *s, lb_real_t *f, int odd, double *momentum, int nx) {
+  for (int x = 0; x < nx; ++x) {
+    double *m = momentum + 3 * x;
+    for (size_t k = s->plane_start[x]; k < s->plane_start[x + 1]; ++k) {
+      double out;
+      const double exchanged = wall_link(s, k, f, odd, &out) + out;
       const int i = s->dir[k];
-      /* Momentum exchange: what left along c_i and what came back, less the
-       * share of the rest state at density 1 (the stored populations are
-       * already without it). The share of any other uniform density is
-       * boundary_bed_rest's, which the caller takes off. */
-      double *m = momentum + 3 * ((ptrdiff_t)n / b->sx - 1);
-      const double exchanged = out + in;
       for (int a = 0; a < 3; ++a)
         m[a] += exchanged * lb_c[i][a];
     }
@@ -394,8 +429,8 @@ static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const 
 void boundary_apply(boundary_t *b, field_t *fd, boundary_group_t g, int odd) {
   const where_t w = {.f = fd->f, .N = fd->ncell, .off = fd->off, .odd = odd};
   linkset_t *set = b->set[g];
-  apply_walls(b, &set[SET_WALL], fd->f, odd, NULL);
-  apply_walls(b, &set[SET_BED], fd->f, odd, b->bed_momentum);
+  apply_walls(&set[SET_WALL], fd->f, odd);
+  apply_bed(&set[SET_BED], fd->f, odd, b->bed_momentum, b->nx);
   apply_inlet(b, &set[SET_INLET], fd->f, &w);
   apply_outlet(b, &set[SET_OUTLET], fd->f, &w, fd->solid);
 }
