@@ -13,10 +13,11 @@ typedef struct {
   size_t *n;
   unsigned char *dir;
   /* Walls and bed: the value sent back is w0 f[a] + w1 f[b] + w2 f[c] written
-   * to f[dst], with (dst, a, b, c) for the even then the odd step, worked out
-   * once from the mask: 8 indices and 3 weights per link. The indices are
-   * 32-bit, which halves what a fixup reads besides the populations. */
-  uint32_t *gather;
+   * to f[dst], with (dst, a, b, c) for each step parity (gather[odd]), worked
+   * out once from the mask: 4 indices per parity and 3 weights per link. The
+   * indices are 32-bit and a step reads only its parity's, which keeps what a
+   * fixup reads besides the populations to 40 bytes. */
+  uint32_t *gather[2];
   double *weight;
   double *u;         /* inlet: 3 velocity components per link */
   double *previous;  /* convective outlet: the value sent at the last step */
@@ -46,11 +47,14 @@ static int linkset_grow(linkset_t *s, int with_gather, int with_u, int with_prev
   if (dir) s->dir = dir;
   int ok = n && dir;
   if (with_gather && ok) {
-    uint32_t *gi = realloc(s->gather, 8 * cap * sizeof *gi);
-    if (gi) s->gather = gi;
-    double *wt = realloc(s->weight, 3 * cap * sizeof *wt);
+    for (int odd = 0; odd < 2 && ok; ++odd) {
+      uint32_t *gi = realloc(s->gather[odd], 4 * cap * sizeof *gi);
+      if (gi) s->gather[odd] = gi;
+      ok = gi != NULL;
+    }
+    double *wt = ok ? realloc(s->weight, 3 * cap * sizeof *wt) : NULL;
     if (wt) s->weight = wt;
-    ok = gi && wt;
+    ok = ok && wt;
   }
   if (with_u && ok) {
     double *u = realloc(s->u, 3 * cap * sizeof *u);
@@ -71,7 +75,8 @@ static int linkset_grow(linkset_t *s, int with_gather, int with_u, int with_prev
 static void linkset_free(linkset_t *s) {
   free(s->n);
   free(s->dir);
-  free(s->gather);
+  free(s->gather[0]);
+  free(s->gather[1]);
   free(s->weight);
   free(s->u);
   free(s->previous);
@@ -166,7 +171,7 @@ static int add_link(boundary_t *b, const field_t *fd, const decomp_t *d, int gro
                          : 0.5;
     for (int odd = 0; odd < 2; ++odd) {
       const where_t w = {.N = fd->ncell, .off = fd->off, .odd = odd};
-      wall_gather(&w, fd->solid, fd->sx, n, i, q, &s->gather[8 * k + 4 * odd], &s->weight[3 * k]);
+      wall_gather(&w, fd->solid, fd->sx, n, i, q, &s->gather[odd][4 * k], &s->weight[3 * k]);
     }
   }
   if (with_u)
@@ -318,7 +323,7 @@ void boundary_bed_rest(const boundary_t *b, double *planes) {
 __attribute__((always_inline)) static inline double wall_link(const linkset_t *s, size_t k,
                                                                lb_real_t *f, int odd,
                                                                double *out) {
-  const uint32_t *g = &s->gather[8 * k + 4 * odd];
+  const uint32_t *g = &s->gather[odd][4 * k];
   const double *wt = &s->weight[3 * k];
   *out = f[g[1]];
   const double in = wt[0] * *out + wt[1] * f[g[2]] + wt[2] * f[g[3]];
