@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""The README's speed tables from make bench's build/bench.json, so that the
-figures in the README are the measured ones, not copies typed by hand.
+"""The speed tables of docs/speed.md from make bench's build/bench.json, so that the
+figures in docs/speed.md are the measured ones, not copies typed by hand.
 
     build/venv/bin/python postprocess/bench_table.py [build/bench.json]
 """
@@ -49,10 +49,27 @@ def scene_table(bench):
 
 
 def bandwidth_line(bench):
-    """One sentence: the roofline's bandwidth on 1 and 2 ranks."""
-    bw = {b["ranks"]: b["update19"] for b in bench["bandwidth"]}
-    return (f"19-stream in-place update: {bw[1]:.1f} GB/s on 1 rank, {bw[2]:.1f} GB/s on 2; "
-            f"features a scene lacks cost it {bench['absent_features_share']:.1e} of its step")
+    """One sentence: the probe's in-place roofline on 1 and 2 ranks."""
+    bw = {b["ranks"]: b for b in bench["bandwidth"]}
+    def roof(b):
+        return b.get("inplace_roofline", b["update19"])
+    return (f"The roofline: the faster of the probe's two 19-stream in-place updates, "
+            f"{roof(bw[1]):.1f} GB/s on 1 rank and {roof(bw[2]):.1f} GB/s on 2 "
+            f"(all 19 streams in one loop: {bw[1]['update19']:.1f} and {bw[2]['update19']:.1f}; "
+            f"one stream at a time: {bw[1].get('update1x19', float('nan')):.1f} and "
+            f"{bw[2].get('update1x19', float('nan')):.1f}). Features a scene lacks cost it "
+            f"{bench['absent_features_share']:.1e} of its step.")
+
+
+def lbmpy_table(bench):
+    """Markdown: salto's BGK sweep beside lbmpy's generated AA kernel, same run."""
+    lines = ["| storage | ranks | salto MLUPS | lbmpy AA MLUPS | ratio | roofline MLUPS |",
+             "|---------|-------|-------------|----------------|-------|----------------|"]
+    for r in bench.get("against_lbmpy", []):
+        name = {"double": "float64", "single": "float32"}[r["storage"]]
+        lines.append(f"| {name} | {r['ranks']} | {r['salto_sweep_mlups']:.1f} | "
+                     f"{r['lbmpy_aa_mlups']:.1f} | {r['ratio']:.2f} | {r['roofline_mlups']:.1f} |")
+    return "\n".join(lines)
 
 
 def main(argv):
@@ -62,6 +79,7 @@ def main(argv):
     print(bandwidth_line(bench), end="\n\n")
     print(kernel_table(bench), end="\n\n")
     print(speedup_table(bench), end="\n\n")
+    print(lbmpy_table(bench), end="\n\n")
     print(scene_table(bench))
 
 

@@ -132,6 +132,25 @@ for res in d10 d30; do
   scenes="$scenes{\"scene\": \"q0.84-$res\", \"ranks\": 2, \"mlups_fluid\": $(field mlups "$s"), \"mlups_cells\": $(field mlups_all_cells "$s"), \"sweeps_share\": $(field sweeps_share "$s"), \"boundaries_share\": $(field boundaries_share "$s"), \"ghosts_share\": $(field ghosts_share "$s"), \"halo_wait_share\": $(field halo_wait_share "$s"), \"grains_share\": $(field grains_share "$s"), \"output_share_at_cadence\": $output, \"snapshot_seconds\": $snap, \"checks_share\": $(field checks_share "$s"), \"bytes_per_cell\": $(field bytes_per_cell "$s")},"
 done
 
+echo "== the halo against the slab thickness: q0.84-d10 (134 planes), 40 steps on 2-4 ranks (3 and 4 oversubscribe the cores: their times show the exchange works, not what it costs)"
+printf '%-6s %7s %12s %9s %10s\n' ranks planes "face bytes" "step ms" "halo wait"
+halo_rows=""
+scene=input/paper/q0.84-d10.ini
+dt=$(sed -n 's/^dt = \([0-9.]*\) us/\1/p' $scene)
+nx=$(sed -n 's/^cells_x = \([0-9]*\).*/\1/p' $scene); ny=$(sed -n 's/^cells_y = \([0-9]*\).*/\1/p' $scene); nz=$(sed -n 's/^cells_z = \([0-9]*\).*/\1/p' $scene)
+for np in 2 3 4; do
+  run="$OUT/halo-$np"
+  rm -rf "$run"
+  $MPIRUN -np $np "$BUILD/salto" $scene output.dir="$run" output.fields=false \
+    "time.duration=$(calc "40 * $dt") us" diagnostics.check_interval=40 grains.release_time=0 \
+    >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+  s="$run/summary.json"
+  face=$((5 * (ny + 2) * (nz + 2) * 8))
+  step=$(calc "1e3 * $(field wall_seconds "$s") * (1 - $(field output_share "$s")) / 40")
+  printf '%-6d %7s %12d %9s %10s\n' $np "$(calc "$nx / $np")" $face "$step" "$(calc "$(field halo_wait_share "$s")")"
+  halo_rows="$halo_rows{\"ranks\": $np, \"planes\": $(calc "$nx / $np"), \"face_bytes\": $face, \"step_ms\": $step, \"halo_wait_share\": $(field halo_wait_share "$s")},"
+done
+
 echo "== snapshot write bandwidth (tests/bench/snapshots.sh)"
 tests/bench/snapshots.sh || exit 1
 
@@ -141,6 +160,7 @@ tests/bench/snapshots.sh || exit 1
   printf '  "against_lbmpy": [%s],\n' "${lbmpy_rows%,}"
   printf '  "absent_features_share": %s,\n' "$absent"
   printf '  "paper_scenes": [%s],\n' "${scenes%,}"
+  printf '  "halo": [%s],\n' "${halo_rows%,}"
   printf '  "snapshot_write": %s\n}\n' "$(cat "$OUT/snapshots.json")"
 } >"$json.tmp" && mv "$json.tmp" "$json"
 echo "wrote $json"
