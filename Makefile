@@ -122,8 +122,12 @@ bench: all $(BUILD)/bench_bandwidth
 $(BUILD)/bench_bandwidth: tests/bench/bandwidth.c | $(BUILD)
 	$(Q)$(CC) $(OPT) -fopenmp-simd -std=c11 -o $@ $<
 
+# The generated docs: the key reference, the blocks filled from the runs'
+# records (postprocess/docs_pages.py) and the scaling model of docs/bench.json.
 docs: all
 	$(BUILD)/salto --list-keys=markdown > input/README.md.tmp && mv input/README.md.tmp input/README.md
+	python3 postprocess/docs_pages.py
+	python3 postprocess/scaling.py docs/bench.json docs/scaling.md
 
 FUZZ_SECONDS ?= 600
 fuzz: | $(BUILD)

@@ -5,7 +5,7 @@
 #SBATCH --output=%x-%j.log
 # Contacts in water: the first hop of the paper's coarse scene
 # (input/paper/q0.58-d10.ini) against the contact gap, the lubrication
-# correction and the Stokes-number restitution (README, "Grains"), one run at a
+# correction and the Stokes-number restitution (docs/grains.md), one run at a
 # time, then postprocess/contacts_table.py tabulates them (with the rebound
 # rule's sensitivity read off each trajectory).
 #

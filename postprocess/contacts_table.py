@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The first hop of saltation runs against their contact settings, as a table
-(jobs/contacts.sh makes the runs; README, "Grains").
+(jobs/contacts.sh makes the runs; docs/grains.md).
 
 For each run folder: its contact gap, lubrication and restitution model
 (scene.ini); the first collision with the bed, its normal approach speed,

@@ -4,7 +4,7 @@ The scripts beside this module draw; the numbers they draw come from the
 functions here, which the tests (tests/python) check against known values.
 Units are SI throughout (m, s, m/s, Pa) unless a name ends in _mm.
 
-Outputs read (README.md, "Output"):
+Outputs read (docs/outputs.md):
   scene.ini, summary.json          the resolved scene, the run's numbers
   fields.h5, snapshots/snap_*.h5   fields in the layout [z][y][x] (x fastest);
                                    read_snapshot() returns them as [x][y][z]

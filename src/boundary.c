@@ -120,7 +120,7 @@ static inline size_t back(const where_t *w, size_t n, int i) {
  * outlet that cell is extrapolated along x from the two upstream of it, as the
  * outlet extrapolates: a halfway fallback there would make the outlet plane's
  * walls differ from those upstream, and an extrapolating outlet turns any such
- * difference into a flow that does not pass (README, "Known limits").
+ * difference into a flow that does not pass (docs/conduit.md, "Known limits").
  * Elsewhere, where the cell behind is not fluid, halfway. */
 static void wall_gather(const where_t *w, const unsigned char *mask, ptrdiff_t sx, size_t n,
                         int i, double q, uint32_t g[4], double wt[3]) {

@@ -4,7 +4,7 @@
 # profile's flow rate within 1% (tests/scenes/pipe_flux.ini, laminar). The
 # extrapolation outlet (Eq. 7) is checked in the straight pipe with either
 # wall: it fixes no pressure, and passes the flow only where the flow that
-# reaches it no longer changes along x (README, "Known limits"), which a bed
+# reaches it no longer changes along x (docs/conduit.md, "Known limits"), which a bed
 # cut by the outlet plane prevents; over the bed, Zou-He, and the convective
 # outlet with the mean density held at the reference.
 set -u
@@ -41,7 +41,7 @@ check zou_he_outlet_over_bed outlet.kind=zou_he
 # before each shift, the mean density stays within 0.1% of the reference over
 # the second half of the run (left free it ends 13% above it, and the start
 # alone compresses the fluid by about u/c). The held level does not mend the
-# outlet's flux over a cut bed (out 2.6% below in here, README "Known limits").
+# outlet's flux over a cut bed (out 2.6% below in here, docs/conduit.md, "Known limits").
 out="$WORK/held"
 if $SALTO_MPIRUN -np 2 "$SALTO" tests/scenes/pipe_flux.ini output.dir="$out" outlet.kind=convective \
   fluid.hold_density_interval=50 >"$out.log" 2>&1; then

@@ -1,4 +1,4 @@
-"""trajectories.h5 as the grain module writes it (README, "Output"), made here
+"""trajectories.h5 as the grain module writes it (docs/outputs.md), made here
 with known numbers until the grains run in salto."""
 import h5py
 import numpy as np

@@ -1,0 +1,91 @@
+#!/usr/bin/env python3
+"""Fill the generated blocks of the docs from the runs' records, so that no
+number in them is typed by hand.
+
+A page marks a block as
+
+    <!-- generated: NAME -->
+    ...
+    <!-- end -->
+
+and NAME's generator below writes what lies between, from a committed record:
+docs/bench.json (make bench's build/bench.json, copied), docs/runs/make_run.log
+(the output of `make run`). `make docs` rewrites the blocks; with --check
+nothing is written and the exit status is 1 if any block differs from what its
+record gives (tests/test_docs.sh), naming the page and block. Standard library
+only.
+
+    python3 postprocess/docs_pages.py [--check] [--root DIR]
+"""
+import argparse
+import json
+import pathlib
+import re
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+import bench_table  # noqa: E402
+
+PAGES = ["README.md", "docs/speed.md"]
+BLOCK = re.compile(r"(<!-- generated: ([a-z_]+) -->\n)(.*?)(<!-- end -->)", re.S)
+
+
+def make_run(root):
+    """The output of make run: the derived lattice, the first and last progress
+    lines and everything measured at the end."""
+    lines = (root / "docs/runs/make_run.log").read_text().splitlines()
+    steps = [k for k, l in enumerate(lines) if l.startswith("step ")]
+    keep = [l for k, l in enumerate(lines)
+            if not l.startswith("step ") or k in (steps[0], steps[-1])]
+    first = keep.index(lines[steps[0]])
+    keep.insert(first + 1, "...")
+    return "```\n" + "\n".join(keep) + "\n```\n"
+
+
+def bench(root):
+    return json.loads((root / "docs/bench.json").read_text())
+
+
+GENERATORS = {
+    "make_run": make_run,
+    "bandwidth": lambda r: bench_table.bandwidth_line(bench(r)) + "\n",
+    "kernels": lambda r: bench_table.kernel_table(bench(r)) + "\n",
+    "float32_speedup": lambda r: bench_table.speedup_table(bench(r)) + "\n",
+    "against_lbmpy": lambda r: bench_table.lbmpy_table(bench(r)) + "\n",
+    "paper_step": lambda r: bench_table.scene_table(bench(r)) + "\n",
+}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--check", action="store_true", help="write nothing; exit 1 if a block is stale")
+    ap.add_argument("--root", default=".", help="the salto folder (default: here)")
+    a = ap.parse_args()
+    root = pathlib.Path(a.root)
+    stale = []
+    for page in PAGES:
+        path = root / page
+        text = path.read_text()
+
+        def fill(m):
+            name = m.group(2)
+            if name not in GENERATORS:
+                sys.exit(f"docs_pages.py: {page}: unknown generated block '{name}'")
+            body = GENERATORS[name](root)
+            if body != m.group(3):
+                stale.append(f"{page}: block '{name}'")
+            return m.group(1) + body + m.group(4)
+
+        new = BLOCK.sub(fill, text)
+        if not a.check and new != text:
+            tmp = path.with_name(path.name + ".tmp")
+            tmp.write_text(new)
+            tmp.replace(path)
+    if a.check and stale:
+        print("docs_pages.py: stale (run make docs): " + "; ".join(stale), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
