@@ -59,13 +59,16 @@ typedef struct {
   double time;      /* s */
 } io_snapshot_info_t;
 
-/* What a snapshot is made from; every pointer is borrowed. */
+/* The id of the moving grain covering the global cell (x, y, z), -1 where none. */
+typedef int32_t (*io_grain_id_fn)(const void *ctx, int x, int y, int z);
+
+/* What a snapshot is made from; every pointer is borrowed. The grain ids are
+ * asked for cell by cell, so that no per-cell array is made for them. */
 typedef struct {
   const units_t *units;
   const char *scene;       /* the resolved scene text */
-  const int32_t *grain_id; /* per cell of the local field, indexed as the field's
-                              cells (field_index), -1 where no grain: the grain
-                              module fills it; NULL without grains */
+  io_grain_id_fn grain_id; /* NULL without grains */
+  const void *grain_ctx;
 } io_snapshot_source_t;
 
 /* Collective: writes the fields of info->fields over info->box to path

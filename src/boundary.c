@@ -10,14 +10,13 @@
  * boundary, and what the kind needs per link. */
 typedef struct {
   size_t count, cap;
-  size_t *n;
+  uint32_t *n; /* 32-bit, as the gather indices (boundary_create checks the slab's size) */
   unsigned char *dir;
-  /* Walls and bed: the value sent back is w0 f[a] + w1 f[b] + w2 f[c] written
-   * to f[dst], with (dst, a, b, c) for each step parity (gather[odd]), worked
-   * out once from the mask: 4 indices per parity and 3 weights per link. The
-   * indices are 32-bit and a step reads only its parity's, which keeps what a
-   * fixup reads besides the populations to 40 bytes. */
-  uint32_t *gather[2];
+  /* Walls and bed: how the value sent back is interpolated (GATHER_*) and
+   * its first weight, worked out once from the mask; the populations it reads
+   * follow from the cell, the direction and the step's parity. A fixup reads
+   * 14 bytes besides the populations. */
+  unsigned char *gather;
   double *weight;
   double *u;         /* inlet: 3 velocity components per link */
   double *previous;  /* convective outlet: the value sent at the last step */
@@ -41,20 +40,17 @@ struct boundary_s {
 
 static int linkset_grow(linkset_t *s, int with_gather, int with_u, int with_previous) {
   const size_t cap = s->cap ? 2 * s->cap : 256;
-  size_t *n = realloc(s->n, cap * sizeof *n);
+  uint32_t *n = realloc(s->n, cap * sizeof *n);
   if (n) s->n = n;
   unsigned char *dir = realloc(s->dir, cap);
   if (dir) s->dir = dir;
   int ok = n && dir;
   if (with_gather && ok) {
-    for (int odd = 0; odd < 2 && ok; ++odd) {
-      uint32_t *gi = realloc(s->gather[odd], 4 * cap * sizeof *gi);
-      if (gi) s->gather[odd] = gi;
-      ok = gi != NULL;
-    }
-    double *wt = ok ? realloc(s->weight, 3 * cap * sizeof *wt) : NULL;
+    unsigned char *gi = realloc(s->gather, cap);
+    if (gi) s->gather = gi;
+    double *wt = realloc(s->weight, cap * sizeof *wt);
     if (wt) s->weight = wt;
-    ok = ok && wt;
+    ok = gi && wt;
   }
   if (with_u && ok) {
     double *u = realloc(s->u, 3 * cap * sizeof *u);
@@ -75,8 +71,7 @@ static int linkset_grow(linkset_t *s, int with_gather, int with_u, int with_prev
 static void linkset_free(linkset_t *s) {
   free(s->n);
   free(s->dir);
-  free(s->gather[0]);
-  free(s->gather[1]);
+  free(s->gather);
   free(s->weight);
   free(s->u);
   free(s->previous);
@@ -114,36 +109,32 @@ static inline size_t back(const where_t *w, size_t n, int i) {
   return w->odd ? (size_t)lb_opp[i] * w->N + n : (size_t)i * w->N + n + w->off[i];
 }
 
-/* The gather of a wall link for one step parity: halfway bounce-back, or
- * Bouzidi's linear interpolation with the wall at q along the link. For
- * q < 1/2 it needs the post-collision population of the cell behind. Past the
- * outlet that cell is extrapolated along x from the two upstream of it, as the
- * outlet extrapolates: a halfway fallback there would make the outlet plane's
- * walls differ from those upstream, and an extrapolating outlet turns any such
- * difference into a flow that does not pass (docs/conduit.md, "Known limits").
- * Elsewhere, where the cell behind is not fluid, halfway. */
-static void wall_gather(const where_t *w, const unsigned char *mask, ptrdiff_t sx, size_t n,
-                        int i, double q, uint32_t g[4], double wt[3]) {
-  const size_t behind = n - w->off[i];
-  g[0] = (uint32_t)back(w, n, i);
-  g[1] = g[2] = g[3] = (uint32_t)post(w, n, i);
-  wt[0] = 1.0;
-  wt[1] = wt[2] = 0.0;
+/* How a wall link's value is made: halfway bounce-back, or Bouzidi's linear
+ * interpolation with the wall at q along the link. For q >= 1/2 it mixes in
+ * the cell's own opposite population, for q < 1/2 the post-collision
+ * population of the cell behind. Past the outlet that cell is extrapolated
+ * along x from the two upstream of it, as the outlet extrapolates: a halfway
+ * fallback there would make the outlet plane's walls differ from those
+ * upstream, and an extrapolating outlet turns any such difference into a flow
+ * that does not pass (docs/conduit.md, "Known limits"). Elsewhere, where the
+ * cell behind is not fluid, halfway. Every weight follows from the first. */
+enum { GATHER_HALFWAY, GATHER_OPPOSITE, GATHER_BEHIND, GATHER_EXTRAPOLATED };
+
+static void wall_gather(const unsigned char *mask, const ptrdiff_t *off, ptrdiff_t sx, size_t n,
+                        int i, double q, unsigned char *kind, double *w0) {
+  const size_t behind = n - off[i];
+  *kind = GATHER_HALFWAY;
+  *w0 = 1.0;
   if (q >= 0.5) {
-    g[2] = (uint32_t)post(w, n, lb_opp[i]);
-    wt[0] = 1.0 / (2.0 * q);
-    wt[1] = 1.0 - wt[0];
+    *kind = GATHER_OPPOSITE;
+    *w0 = 1.0 / (2.0 * q);
   } else if (mask[behind] == CELL_FLUID) {
-    g[2] = (uint32_t)post(w, behind, i);
-    wt[0] = 2.0 * q;
-    wt[1] = 1.0 - wt[0];
+    *kind = GATHER_BEHIND;
+    *w0 = 2.0 * q;
   } else if (mask[behind] == CELL_OUTLET && mask[behind - sx] == CELL_FLUID &&
              mask[behind - 2 * sx] == CELL_FLUID) {
-    g[2] = (uint32_t)post(w, behind - sx, i);
-    g[3] = (uint32_t)post(w, behind - 2 * sx, i);
-    wt[0] = 2.0 * q;
-    wt[1] = 2.0 * (1.0 - wt[0]);
-    wt[2] = -(1.0 - wt[0]);
+    *kind = GATHER_EXTRAPOLATED;
+    *w0 = 2.0 * q;
   }
 }
 
@@ -156,7 +147,7 @@ static int add_link(boundary_t *b, const field_t *fd, const decomp_t *d, int gro
   if (s->count == s->cap)
     CHECK(linkset_grow(s, with_gather, with_u, with_previous));
   const size_t k = s->count++;
-  s->n[k] = n;
+  s->n[k] = (uint32_t)n;
   s->dir[k] = (unsigned char)i;
   int g[3];
   global_of(fd, d, n, g);
@@ -169,10 +160,7 @@ static int add_link(boundary_t *b, const field_t *fd, const decomp_t *d, int gro
     const double q = b->o.wall == WALL_BOUZIDI && b->o.q && !inlet_plane
                          ? b->o.q(b->o.q_ctx, g[0], g[1], g[2], i)
                          : 0.5;
-    for (int odd = 0; odd < 2; ++odd) {
-      const where_t w = {.N = fd->ncell, .off = fd->off, .odd = odd};
-      wall_gather(&w, fd->solid, fd->sx, n, i, q, &s->gather[odd][4 * k], &s->weight[3 * k]);
-    }
+    wall_gather(fd->solid, fd->off, fd->sx, n, i, q, &s->gather[k], &s->weight[k]);
   }
   if (with_u)
     b->o.inlet(b->o.inlet_ctx, g[1], g[2], &s->u[3 * k]);
@@ -318,23 +306,48 @@ void boundary_bed_rest(const boundary_t *b, double *planes) {
   memcpy(planes, b->bed_rest, 3 * (size_t)b->nx * sizeof *planes);
 }
 
-/* Sends back the value of link k (wall_gather's weights) and returns it; *out: what left
- * along the link. */
+/* Sends back the value of link k (wall_gather's kind and weight) and returns
+ * it; *out: what left along the link. Inlined with the parity a constant; the
+ * second population is chosen without a branch, since a bed mixes the kinds
+ * at random. */
 __attribute__((always_inline)) static inline double wall_link(const linkset_t *s, size_t k,
-                                                               lb_real_t *f, int odd,
-                                                               double *out) {
-  const uint32_t *g = &s->gather[odd][4 * k];
-  const double *wt = &s->weight[3 * k];
-  *out = f[g[1]];
-  const double in = wt[0] * *out + wt[1] * f[g[2]] + wt[2] * f[g[3]];
-  f[g[0]] = (lb_real_t)in;
+                                                               lb_real_t *f, size_t N,
+                                                               const ptrdiff_t *off, int odd,
+                                                               ptrdiff_t sx, double *out) {
+  const where_t w = {.N = N, .off = off, .odd = odd};
+  const size_t n = s->n[k];
+  const int i = s->dir[k], kind = s->gather[k];
+  const double w0 = s->weight[k];
+  const size_t from = post(&w, n, i), behind = n - off[i];
+  *out = f[from];
+  double in;
+  if (__builtin_expect(kind == GATHER_EXTRAPOLATED, 0)) {
+    in = w0 * *out + 2.0 * (1.0 - w0) * f[post(&w, behind - sx, i)] -
+         (1.0 - w0) * f[post(&w, behind - 2 * sx, i)];
+  } else {
+    const size_t opposite = post(&w, n, lb_opp[i]), upstream = post(&w, behind, i);
+    size_t other = from;
+    other = kind == GATHER_OPPOSITE ? opposite : other;
+    other = kind == GATHER_BEHIND ? upstream : other;
+    in = w0 * *out + (1.0 - w0) * f[other];
+  }
+  f[back(&w, n, i)] = (lb_real_t)in;
   return in;
 }
 
-static void apply_walls(const linkset_t *s, lb_real_t *f, int odd) {
+__attribute__((always_inline)) static inline void wall_links(const linkset_t *s, lb_real_t *f,
+                                                              size_t N, const ptrdiff_t *off,
+                                                              int odd, ptrdiff_t sx) {
   double out;
   for (size_t k = 0; k < s->count; ++k)
-    wall_link(s, k, f, odd, &out);
+    wall_link(s, k, f, N, off, odd, sx, &out);
+}
+
+static void apply_walls(const linkset_t *s, const field_t *fd, int odd) {
+  if (odd)
+    wall_links(s, fd->f, fd->ncell, fd->off, 1, fd->sx);
+  else
+    wall_links(s, fd->f, fd->ncell, fd->off, 0, fd->sx);
 }
 
 /* The bed's links, and the momentum exchange of each into its plane: what
@@ -342,17 +355,27 @@ static void apply_walls(const linkset_t *s, lb_real_t *f, int odd) {
  * density 1 (the stored populations are already without it). The share of
  * any other uniform density is boundary_bed_rest's, which the caller takes
  * off. */
-static void apply_bed(const linkset_t *s, lb_real_t *f, int odd, double *momentum, int nx) {
+__attribute__((always_inline)) static inline void bed_links(const linkset_t *s, lb_real_t *f,
+                                                             size_t N, const ptrdiff_t *off,
+                                                             int odd, ptrdiff_t sx,
+                                                             double *momentum, int nx) {
   for (int x = 0; x < nx; ++x) {
     double *m = momentum + 3 * x;
     for (size_t k = s->plane_start[x]; k < s->plane_start[x + 1]; ++k) {
       double out;
-      const double exchanged = wall_link(s, k, f, odd, &out) + out;
+      const double exchanged = wall_link(s, k, f, N, off, odd, sx, &out) + out;
       const int i = s->dir[k];
       for (int a = 0; a < 3; ++a)
         m[a] += exchanged * lb_c[i][a];
     }
   }
+}
+
+static void apply_bed(const linkset_t *s, const field_t *fd, int odd, double *momentum, int nx) {
+  if (odd)
+    bed_links(s, fd->f, fd->ncell, fd->off, 1, fd->sx, momentum, nx);
+  else
+    bed_links(s, fd->f, fd->ncell, fd->off, 0, fd->sx, momentum, nx);
 }
 
 static void apply_inlet(const boundary_t *b, const linkset_t *s, lb_real_t *f, const where_t *w) {
@@ -434,8 +457,8 @@ static void apply_outlet(const boundary_t *b, linkset_t *s, lb_real_t *f, const 
 void boundary_apply(boundary_t *b, field_t *fd, boundary_group_t g, int odd) {
   const where_t w = {.f = fd->f, .N = fd->ncell, .off = fd->off, .odd = odd};
   linkset_t *set = b->set[g];
-  apply_walls(&set[SET_WALL], fd->f, odd);
-  apply_bed(&set[SET_BED], fd->f, odd, b->bed_momentum, b->nx);
+  apply_walls(&set[SET_WALL], fd, odd);
+  apply_bed(&set[SET_BED], fd, odd, b->bed_momentum, b->nx);
   apply_inlet(b, &set[SET_INLET], fd->f, &w);
   apply_outlet(b, &set[SET_OUTLET], fd->f, &w, fd->solid);
 }

@@ -220,7 +220,7 @@ static void fill_tile(const lbm_t *lb, const io_snapshot_info_t *info,
           if (solid_b)
             solid_b[t] = fd->solid[n];
           if (grain_b)
-            grain_b[t] = src->grain_id[n];
+            grain_b[t] = src->grain_id(src->grain_ctx, x, y, z0 + j);
           if (rho_b)
             store_real(rho_b, f64, t, (fluid ? rho[j] : 1.0) * u->density);
           if (p_b)

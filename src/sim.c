@@ -467,36 +467,18 @@ static int stop_now(const sim_t *s) {
   return any;
 }
 
-/* The id of the grain covering each local cell of box, -1 where none (field
- * indexed, as io_snapshot_source_t's grain_id); NULL without grains or when
- * the snapshot does not ask for them. Owned by the caller. */
-static int grain_ids(const sim_t *s, const io_box_t *box, unsigned fields, int32_t **out) {
-  *out = NULL;
-  if (!s->grains || !(fields & IO_GRAIN_ID))
-    return SALTO_OK;
-  field_t *fd = lbm_field(s->lb);
-  int32_t *ids = malloc(fd->ncell * sizeof *ids);
-  if (!ids)
-    return err_set(SALTO_ERR_SYSTEM, "out of memory for the grain ids");
+/* io_grain_id_fn over the run's grains. */
+static int32_t grain_id_at(const void *ctx, int x, int y, int z) {
+  const sim_t *s = ctx;
   int n;
   const grain_t *g = coupling_grains(s->grains, NULL, &n);
-  for (size_t k = 0; k < fd->ncell; ++k)
-    ids[k] = -1;
-  const int xa = box->lo[0] > s->d.x0 ? box->lo[0] : s->d.x0;
-  const int xb = box->lo[0] + box->n[0] < s->d.x0 + s->d.nx ? box->lo[0] + box->n[0]
-                                                            : s->d.x0 + s->d.nx;
-  for (int x = xa; x < xb; ++x)
-    for (int y = box->lo[1]; y < box->lo[1] + box->n[1]; ++y)
-      for (int z = box->lo[2]; z < box->lo[2] + box->n[2]; ++z) {
-        const int k = coupling_grain_at(s->grains, x, y, z);
-        ids[field_index(fd, x - s->d.x0, y, z)] = k >= 0 ? (int32_t)g[k].id : -1;
-      }
-  *out = ids;
-  return SALTO_OK;
+  const int k = coupling_grain_at(s->grains, x, y, z);
+  return k >= 0 ? (int32_t)g[k].id : -1;
 }
 
-static io_snapshot_source_t snapshot_source(const sim_t *s, const int32_t *ids) {
-  return (io_snapshot_source_t){.units = &s->o->units, .scene = s->o->scene_text, .grain_id = ids};
+static io_snapshot_source_t snapshot_source(const sim_t *s) {
+  return (io_snapshot_source_t){.units = &s->o->units, .scene = s->o->scene_text,
+                                .grain_id = s->grains ? grain_id_at : NULL, .grain_ctx = s};
 }
 
 /* Collective: the snapshot of this step, if one is due. A snapshot goes before
@@ -504,13 +486,8 @@ static io_snapshot_source_t snapshot_source(const sim_t *s, const int32_t *ids) 
 static int snapshot_if_due(sim_t *s) {
   if (!s->snaps || s->step != snapshot_series_next(s->snaps))
     return SALTO_OK;
-  const snapshot_options_t *p = &s->o->snapshots;
-  int32_t *ids = NULL;
-  CHECK(err_agree(s->comm, grain_ids(s, &p->box, p->fields, &ids)));
-  const io_snapshot_source_t src = snapshot_source(s, ids);
-  const int rc = snapshot_series_write(s->snaps, s->lb, s->step, &src);
-  free(ids);
-  return rc;
+  const io_snapshot_source_t src = snapshot_source(s);
+  return snapshot_series_write(s->snaps, s->lb, s->step, &src);
 }
 
 int sim_run(sim_t *s) {
@@ -960,12 +937,8 @@ int sim_write_outputs(sim_t *s, int status) {
                                          (s->grains ? IO_GRAIN_ID : 0),
                                .float64 = 1, .step = s->step,
                                .time = s->step * s->o->units.dt};
-    int32_t *ids = NULL;
-    CHECK(err_agree(s->comm, grain_ids(s, &info.box, info.fields, &ids)));
-    const io_snapshot_source_t src = snapshot_source(s, ids);
-    const int rc = snapshot_write_one(path, s->lb, &info, &src);
-    free(ids);
-    CHECK(rc);
+    const io_snapshot_source_t src = snapshot_source(s);
+    CHECK(snapshot_write_one(path, s->lb, &info, &src));
   }
   int rc = SALTO_OK;
   if (s->trajectory) {

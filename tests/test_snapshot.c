@@ -25,6 +25,11 @@ static void flow(const int g[3], const int n[3], double *rho, double u[3], doubl
 /* The grain covering global cell g in this test, -1 for none. */
 static int32_t grain_of(const int g[3]) { return g[0] % 3 == 0 ? 100 * g[0] + 10 * g[1] + g[2] : -1; }
 
+static int32_t grain_at(const void *ctx, int x, int y, int z) {
+  (void)ctx;
+  return grain_of((int[3]){x, y, z});
+}
+
 static void read_dataset(hid_t file, const char *name, hid_t type, void *buf) {
   hid_t d = H5Dopen2(file, name, H5P_DEFAULT);
   assert_true(d >= 0);
@@ -77,12 +82,6 @@ static void write_and_check(const int lo[3], const int n[3]) {
   const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0};
   box_open(&b, N[0], N[1], N[2], periodic, &cp, NULL, NULL);
   box_init(&b, flow);
-  field_t *fd = lbm_field(b.lb);
-  int32_t *grain = malloc(fd->ncell * sizeof *grain);
-  for (int x = 0; x < fd->nx; ++x)
-    for (int y = 0; y < fd->ny; ++y)
-      for (int z = 0; z < fd->nz; ++z)
-        grain[field_index(fd, x, y, z)] = grain_of((int[3]){b.d.x0 + x, y, z});
   char dir[64] = "/tmp/salto-snapshot.XXXXXX";
   if (mpi_rank() == 0)
     assert_non_null(mkdtemp(dir));
@@ -94,7 +93,7 @@ static void write_and_check(const int lo[3], const int n[3]) {
                              .fields = IO_DENSITY | IO_PRESSURE | IO_VELOCITY | IO_SOLID |
                                        IO_GRAIN_ID,
                              .float64 = 1, .step = 42, .time = 0.042};
-  const io_snapshot_source_t src = {.units = &U, .scene = "[grid]\n", .grain_id = grain};
+  const io_snapshot_source_t src = {.units = &U, .scene = "[grid]\n", .grain_id = grain_at};
   assert_int_equal(io_snapshot_write(path, b.lb, &info, &src), SALTO_OK);
   int ok = 1;
   if (mpi_rank() == 0) {
@@ -106,7 +105,6 @@ static void write_and_check(const int lo[3], const int n[3]) {
     ok &= access(path, F_OK) == 0 && unlink(path) == 0 && rmdir(dir) == 0;
   }
   assert_all_true(ok);
-  free(grain);
   box_close(&b);
 }
 
