@@ -1,4 +1,4 @@
-"""postprocess/bench_table.py: the README's speed tables from bench.json."""
+"""postprocess/bench_table.py: docs/speed.md's tables from bench.json."""
 import bench_table
 
 
@@ -8,7 +8,10 @@ def kernel(op, storage, ranks, mlups, fraction):
 
 
 BENCH = {
-    "bandwidth": [{"ranks": 1, "update19": 20.0}, {"ranks": 2, "update19": 40.0}],
+    "bandwidth": [{"ranks": 1, "update19": 20.0, "update1x19": 18.0, "inplace_roofline": 20.0},
+                  {"ranks": 2, "update19": 36.0, "update1x19": 40.0, "inplace_roofline": 40.0}],
+    "against_lbmpy": [{"storage": "double", "ranks": 1, "salto_sweep_mlups": 66.0,
+                       "lbmpy_aa_mlups": 60.0, "ratio": 1.1, "roofline_mlups": 65.8}],
     "absent_features_share": 1.5e-5,
     "kernels": [kernel("bgk", "double", 1, 60.0, 0.9), kernel("bgk", "double", 2, 120.0, 0.91),
                 kernel("bgk", "single", 1, 114.0, 0.85), kernel("bgk", "single", 2, 252.0, 0.95)],
@@ -34,4 +37,10 @@ def test_scene_row_and_bandwidth_line():
     row = bench_table.scene_table(BENCH).splitlines()[2]
     assert row.startswith("| q0.84-d10 | 50.0 | 75.0 | 0.700 | 0.200 | 0.030 |")
     assert row.endswith("| 302 |")
-    assert "20.0 GB/s on 1 rank, 40.0 GB/s on 2" in bench_table.bandwidth_line(BENCH)
+    line = bench_table.bandwidth_line(BENCH)
+    assert "20.0 GB/s on 1 rank and 40.0 GB/s on 2" in line  # the better probe on each
+    assert "one loop: 20.0 and 36.0; one stream at a time: 18.0 and 40.0" in line
+
+
+def test_lbmpy_row():
+    assert bench_table.lbmpy_table(BENCH).splitlines()[2] == "| float64 | 1 | 66.0 | 60.0 | 1.10 | 65.8 |"
