@@ -9,6 +9,15 @@
 #include "lbm.h"
 #include "units.h"
 
+/* Silences HDF5's printing of its error stack (a failure is reported once,
+ * as one line) and keeps MPI-IO's reasons for io_h5_reason(). Call once after
+ * MPI_Init. */
+void io_quiet(void);
+
+/* The reason of the HDF5 call that just failed, as far as HDF5 or MPI-IO
+ * gave it ("No space left on device (H5Dwrite)"), in a static buffer. */
+const char *io_h5_reason(const char *call);
+
 /* Creates dir and its parents; SALTO_ERR_INPUT naming the part that failed. */
 int io_mkdir(const char *dir);
 

@@ -62,6 +62,7 @@ typedef struct {
   sim_reference_t reference;
   char output_dir[4096];
   int write_fields;
+  int overwrite;              /* a new run may empty a folder of another run's outputs */
   snapshot_options_t snapshots; /* interval 0: none */
   long checkpoint_interval;   /* steps, a multiple of check_interval; 0: none */
   char *fingerprint;          /* owned: the scene's physics, for checkpoints */

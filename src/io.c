@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include "error.h"
@@ -41,11 +42,18 @@ int io_write_atomic(const char *path, int (*write)(FILE *out, const void *ctx), 
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
   FILE *out = fopen(tmp, "w");
   if (!out)
-    return err_set(SALTO_ERR_SYSTEM, "cannot write '%s': %s", tmp, strerror(errno));
+    return err_set(SALTO_ERR_SYSTEM, "%s: cannot write: %s", path, strerror(errno));
+  errno = 0;
   int rc = write(out, ctx);
-  const int bad = fflush(out) != 0 || fsync(fileno(out)) != 0;
-  if (fclose(out) != 0 || bad)
-    rc = rc ? rc : err_set(SALTO_ERR_SYSTEM, "cannot write '%s': %s", tmp, strerror(errno));
+  /* A full disk shows in the writes or, for what the stream still buffers,
+   * in the flush: the first system error is the reason. */
+  int err = ferror(out) ? (errno ? errno : EIO) : 0;
+  if (!err && (fflush(out) != 0 || fsync(fileno(out)) != 0))
+    err = errno;
+  if (fclose(out) != 0 && !err)
+    err = errno;
+  if (err)
+    rc = err_set(SALTO_ERR_SYSTEM, "%s: cannot write: %s", path, strerror(err));
   if (!rc && rename(tmp, path) != 0)
     rc = err_set(SALTO_ERR_SYSTEM, "cannot rename '%s' to '%s': %s", tmp, path, strerror(errno));
   if (rc)
@@ -61,13 +69,72 @@ int io_write_atomic(const char *path, int (*write)(FILE *out, const void *ctx), 
       goto done;              \
   } while (0)
 
-#define H5_CHECK(call)                                                                      \
-  do {                                                                                      \
-    if ((call) < 0) {                                                                       \
-      rc = err_set(SALTO_ERR_SYSTEM, "%s:%d: %s failed", __FILE__, __LINE__, #call);        \
-      goto done;                                                                            \
-    }                                                                                       \
+#define H5_CHECK(call)                                   \
+  do {                                                   \
+    if ((call) < 0) {                                    \
+      rc = err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason(#call)); \
+      goto done;                                         \
+    }                                                    \
   } while (0)
+
+/* Collective: the ranks agree on rc after a step that only some of them may
+ * fail (a write that fills the disk), so that none goes on alone into the
+ * next collective call and waits there for ever. */
+#define GO_ALL(comm, call)                        \
+  do {                                            \
+    if ((rc = err_agree((comm), (call))) != 0)    \
+      goto done;                                  \
+  } while (0)
+
+/* The last MPI-IO error a file call returned on this rank: HDF5 drops the
+ * MPI error string, and with it the reason ("No space left on device"). */
+static char mpi_io_error[MPI_MAX_ERROR_STRING];
+
+static void record_file_error(MPI_File *file, int *code, ...) {
+  (void)file;
+  int len = 0;
+  if (MPI_Error_string(*code, mpi_io_error, &len) != MPI_SUCCESS)
+    snprintf(mpi_io_error, sizeof mpi_io_error, "MPI-IO error %d", *code);
+}
+
+void io_quiet(void) {
+  H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+  MPI_Errhandler h;
+  if (MPI_File_create_errhandler(record_file_error, &h) == MPI_SUCCESS)
+    MPI_File_set_errhandler(MPI_FILE_NULL, h); /* the default of every file opened later */
+}
+
+typedef struct {
+  char os[256];       /* the operating system's reason, where HDF5 quotes it */
+  char innermost[256]; /* the message of the deepest failure */
+} h5_why_t;
+
+/* Walking up from the deepest failure: its message, and the system's reason
+ * in a failed system call's ("..., error message = 'No space left on
+ * device', ..."). */
+static herr_t find_reason(unsigned n, const H5E_error2_t *e, void *ctx) {
+  h5_why_t *w = ctx;
+  const char *desc = e->desc ? e->desc : "";
+  const char *m = strstr(desc, "error message = '");
+  if (n == 0)
+    snprintf(w->innermost, sizeof w->innermost, "%s", desc);
+  if (m && w->os[0] == '\0')
+    snprintf(w->os, sizeof w->os, "%.*s", (int)strcspn(m + 17, "'"), m + 17);
+  return 0;
+}
+
+const char *io_h5_reason(const char *call) {
+  static char reason[600];
+  h5_why_t w = {"", ""};
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, find_reason, &w);
+  const char *why = w.os[0]           ? w.os
+                    : mpi_io_error[0] ? mpi_io_error
+                    : w.innermost[0]  ? w.innermost
+                                      : "HDF5 error";
+  snprintf(reason, sizeof reason, "%s (%.*s)", why, (int)strcspn(call, "("), call);
+  mpi_io_error[0] = '\0';
+  return reason;
+}
 
 /* A scalar attribute of the given native type. */
 static herr_t attr_scalar(hid_t loc, const char *name, hid_t type, const void *v) {
@@ -357,7 +424,7 @@ static int write_mesh(hid_t file, const io_box_t *b, double dx, int rank) {
     if (space >= 0) H5Sclose(space);
     free(v);
     if (e < 0)
-      rc = err_set(SALTO_ERR_SYSTEM, "cannot write the snapshot's mesh/%s", names[a]);
+      rc = err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason("H5Dwrite of the mesh"));
   }
 done:
   if (group >= 0) H5Gclose(group);
@@ -401,21 +468,56 @@ static hid_t create_collective(const char *path, MPI_Comm comm) {
   return file;
 }
 
+/* Collective: closes file, which flushes what HDF5 still holds (where a full
+ * disk shows too); rc, agreed, is the first failure. */
+static int close_collective(hid_t file, MPI_Comm comm, int rc) {
+  if (file < 0)
+    return rc;
+  const int closed = H5Fclose(file) < 0 ? err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason("H5Fclose"))
+                                        : SALTO_OK;
+  return err_agree(comm, rc ? rc : closed);
+}
+
+/* Bytes free on the file system that holds path's folder (-1: unknown). */
+static double bytes_free(const char *path) {
+  char dir[4200];
+  snprintf(dir, sizeof dir, "%s", path);
+  char *slash = strrchr(dir, '/');
+  if (slash)
+    slash[slash == dir] = '\0';
+  struct statvfs fs;
+  return statvfs(slash ? dir : ".", &fs) == 0 ? (double)fs.f_bavail * fs.f_frsize : -1.0;
+}
+
+/* Every rank, after a failed collective write of tmp: the message names path
+ * and gives the first failure's reason, and rank 0 removes tmp. MPI-IO
+ * reports a full disk as a short write, without the system's reason: the
+ * space that was left tells it. */
+static int write_failed(const char *path, const char *tmp, int rank, int rc) {
+  char reason[1024];
+  snprintf(reason, sizeof reason, "%s", err_message());
+  const double left = bytes_free(tmp);
+  if (rank == 0)
+    unlink(tmp);
+  if (left < 0)
+    return err_set(rc, "%s: cannot write: %s", path, reason);
+  return err_set(rc, "%s: cannot write: %s; %.0f kB were free on its file system", path, reason,
+                 left / 1024.0);
+}
+
 static int write_snapshot_file(const char *path, const lbm_t *lb, const io_snapshot_info_t *info,
                                const io_snapshot_source_t *src, const box_part_t *p) {
   const decomp_t *d = lbm_decomp(lb);
   int rc = SALTO_OK;
-  hid_t file = -1;
-  H5_CHECK(file = create_collective(path, d->comm));
+  hid_t file = create_collective(path, d->comm);
+  GO_ALL(d->comm, file < 0 ? err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason("H5Fcreate")) : SALTO_OK);
   for (int k = 0; k < NFIELDS; ++k)
     if (info->fields & snapshot_fields[k].bit)
-      GO(write_box_field(file, k, info, p));
-  GO(write_mesh(file, &info->box, src->units->dx, d->rank));
-  GO(write_snapshot_attrs(file, info, src));
+      GO_ALL(d->comm, write_box_field(file, k, info, p));
+  GO_ALL(d->comm, write_mesh(file, &info->box, src->units->dx, d->rank));
+  GO_ALL(d->comm, write_snapshot_attrs(file, info, src));
 done:
-  if (file >= 0 && H5Fclose(file) < 0 && !rc)
-    rc = err_set(SALTO_ERR_SYSTEM, "cannot close '%s'", path);
-  return rc;
+  return close_collective(file, d->comm, rc);
 }
 
 int io_snapshot_write(const char *path, const lbm_t *lb, const io_snapshot_info_t *info,
@@ -428,8 +530,8 @@ int io_snapshot_write(const char *path, const lbm_t *lb, const io_snapshot_info_
                ? err_set(SALTO_ERR_SYSTEM, "%s: grain ids asked for without grains", path)
                : box_part_fill(lb, info, src, &p);
   rc = err_agree(d->comm, rc);
-  if (!rc)
-    rc = err_agree(d->comm, write_snapshot_file(tmp, lb, info, src, &p));
+  if (!rc && (rc = write_snapshot_file(tmp, lb, info, src, &p)) != 0)
+    rc = write_failed(path, tmp, d->rank, rc);
   box_part_free(&p);
   if (d->rank == 0 && !rc && rename(tmp, path) != 0)
     rc = err_set(SALTO_ERR_SYSTEM, "cannot rename '%s': %s", tmp, strerror(errno));
@@ -506,10 +608,11 @@ static int populations_io(hid_t file, const lbm_t *lb, int write) {
     hsize_t fcount[4] = {1, (hsize_t)fd->nx, (hsize_t)fd->ny, (hsize_t)fd->nz};
     H5_CHECK(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, fstart, NULL, fcount, NULL));
     lb_real_t *fi = fd->f + (size_t)i * fd->ncell;
-    if (write)
-      H5_CHECK(H5Dwrite(dset, H5_REAL, mspace, fspace, xfer, fi));
-    else
-      H5_CHECK(H5Dread(dset, H5_REAL, mspace, fspace, xfer, fi));
+    const herr_t e = write ? H5Dwrite(dset, H5_REAL, mspace, fspace, xfer, fi)
+                           : H5Dread(dset, H5_REAL, mspace, fspace, xfer, fi);
+    GO_ALL(d->comm, e < 0 ? err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason(write ? "H5Dwrite"
+                                                                              : "H5Dread"))
+                          : SALTO_OK);
   }
 done:
   if (xfer >= 0) H5Pclose(xfer);
@@ -591,23 +694,8 @@ static int bed_io(hid_t file, const decomp_t *d, double *bed, int write) {
   return rc;
 }
 
-static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_checkpoint_t *c,
-                                 const double *bed, const double *outlet) {
-  const decomp_t *d = lbm_decomp(lb);
+static int write_checkpoint_attrs(hid_t file, const io_checkpoint_t *c) {
   int rc = SALTO_OK;
-  hid_t file = -1;
-  H5_CHECK(file = create_collective(path, d->comm));
-  GO(populations_io(file, lb, 1));
-  GO(bed_io(file, d, (double *)bed, 1));
-  if (outlet)
-    GO(small_io(file, "outlet_previous", (double *)outlet, 5 * (hsize_t)d->n[1] * d->n[2], 1,
-                d->rank));
-  GO(small_io(file, "initial_totals", (double *)c->totals, 6, 1, d->rank));
-  if (c->grains) {
-    unsigned char *g = c->grains;
-    size_t len = c->grains_len;
-    GO(bytes_io(file, "grains", &g, &len, 1, d->rank));
-  }
   H5_CHECK(attr_long(file, "format", IO_CHECKPOINT_FORMAT));
   H5_CHECK(attr_long(file, "step", c->step));
   H5_CHECK(attr_long(file, "bed_steps", c->bed_steps));
@@ -619,9 +707,29 @@ static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_che
   H5_CHECK(attr_string(file, "git_revision", SALTO_GIT_REV));
   H5_CHECK(attr_long(file, "complete", 1));
 done:
-  if (file >= 0 && H5Fclose(file) < 0 && !rc)
-    rc = err_set(SALTO_ERR_SYSTEM, "cannot close '%s'", path);
   return rc;
+}
+
+static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_checkpoint_t *c,
+                                 const double *bed, const double *outlet) {
+  const decomp_t *d = lbm_decomp(lb);
+  int rc = SALTO_OK;
+  hid_t file = create_collective(path, d->comm);
+  GO_ALL(d->comm, file < 0 ? err_set(SALTO_ERR_SYSTEM, "%s", io_h5_reason("H5Fcreate")) : SALTO_OK);
+  GO_ALL(d->comm, populations_io(file, lb, 1));
+  GO_ALL(d->comm, bed_io(file, d, (double *)bed, 1));
+  if (outlet)
+    GO_ALL(d->comm, small_io(file, "outlet_previous", (double *)outlet,
+                             5 * (hsize_t)d->n[1] * d->n[2], 1, d->rank));
+  GO_ALL(d->comm, small_io(file, "initial_totals", (double *)c->totals, 6, 1, d->rank));
+  if (c->grains) {
+    unsigned char *g = c->grains;
+    size_t len = c->grains_len;
+    GO_ALL(d->comm, bytes_io(file, "grains", &g, &len, 1, d->rank));
+  }
+  GO_ALL(d->comm, write_checkpoint_attrs(file, c));
+done:
+  return close_collective(file, d->comm, rc);
 }
 
 int io_checkpoint_write(const char *path, const lbm_t *lb, const io_checkpoint_t *c,
@@ -629,8 +737,10 @@ int io_checkpoint_write(const char *path, const lbm_t *lb, const io_checkpoint_t
   const decomp_t *d = lbm_decomp(lb);
   char tmp[4200];
   snprintf(tmp, sizeof tmp, "%s.tmp", path);
-  int rc = err_agree(d->comm, write_checkpoint_file(tmp, lb, c, bed, outlet));
-  if (d->rank == 0 && !rc && rename(tmp, path) != 0)
+  int rc = write_checkpoint_file(tmp, lb, c, bed, outlet);
+  if (rc)
+    return write_failed(path, tmp, d->rank, rc);
+  if (d->rank == 0 && rename(tmp, path) != 0)
     rc = err_set(SALTO_ERR_SYSTEM, "cannot rename '%s': %s", tmp, strerror(errno));
   return err_agree(d->comm, rc);
 }

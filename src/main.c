@@ -9,6 +9,7 @@
 #include "field.h"
 #include "version.h"
 #include "io.h"
+#include "outdir.h"
 #include "profile.h"
 #include "scene.h"
 #include "sim.h"
@@ -72,18 +73,40 @@ static int load_scene(const char *path, int noverride, char **overrides, scene_t
     rc = scene_validate(*scene);
   if (!rc)
     rc = sim_options_from_scene(*scene, o);
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (!rc && o->n[0] < size) /* decomp_init's check, with the key that sets it */
+    rc = scene_error(*scene, "grid.cells_x", "%d planes along x cannot be split over %d ranks: "
+                     "run on at most %d ranks (mpirun -np) or raise grid.cells_x", o->n[0], size,
+                     o->n[0]);
   return err_agree(MPI_COMM_WORLD, rc);
 }
 
 static int write_scene(FILE *out, const void *scene) { return scene_write(scene, out); }
 
-/* The output folder and the resolved scene in it (root writes, all agree). */
-static int prepare_output(const scene_t *scene, const sim_options_t *o) {
+/* Root: a new run's folder holds no other run's outputs, or is emptied of
+ * them where output.overwrite asks for it. */
+static int claim_folder(const scene_t *scene, const sim_options_t *o) {
+  char first[300];
+  if (!outdir_holds_run(o->output_dir, first, sizeof first))
+    return SALTO_OK;
+  if (!o->overwrite)
+    return scene_error(scene, "output.dir", "%s holds another run's outputs (%s): choose another "
+                       "output.dir, continue that run with salto --restart %s, or set "
+                       "output.overwrite = true to replace them", o->output_dir, first,
+                       o->output_dir);
+  return outdir_clear(o->output_dir);
+}
+
+/* The output folder and the resolved scene in it (root writes, all agree);
+ * restart: the folder is the run's own. */
+static int prepare_output(const scene_t *scene, const sim_options_t *o, int restart) {
   int rank = 0, rc = SALTO_OK;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (rank == 0) {
-    rc = io_mkdir(o->output_dir);
-    if (rc)
+    if (!restart)
+      rc = claim_folder(scene, o);
+    if (!rc && (rc = io_mkdir(o->output_dir)) != SALTO_OK)
       rc = scene_error(scene, "output.dir", "%s", err_message());
     char path[4200];
     snprintf(path, sizeof path, "%s/scene.ini", o->output_dir);
@@ -93,35 +116,62 @@ static int prepare_output(const scene_t *scene, const sim_options_t *o) {
   return err_agree(MPI_COMM_WORLD, rc);
 }
 
+/* A restart continues in its folder, with what it is: the keys that would
+ * move it or empty it are refused (those of the physics, by the checkpoint's
+ * fingerprint). */
+static int restart_refuses(const char *dir, int noverride, char **overrides) {
+  static const char *const refused[] = {"output.dir", "output.overwrite"};
+  for (int k = 0; k < noverride; ++k)
+    for (size_t j = 0; j < sizeof refused / sizeof refused[0]; ++j) {
+      const char *a = overrides[k];
+      while (*a == ' ')
+        ++a;
+      const size_t n = strlen(refused[j]);
+      if (strncmp(a, refused[j], n) == 0 && strspn(a + n, " ") + a + n == strchr(a, '='))
+        return err_set(SALTO_ERR_INPUT, "command line: %s: a restart continues the run in %s and "
+                       "cannot take it; copy the folder to continue it elsewhere", refused[j], dir);
+    }
+  return SALTO_OK;
+}
+
+/* Loads the scene of the run in dir, with overrides, its output.dir set to
+ * dir (where the folder is now). */
+static int load_restart(const char *dir, int noverride, char **overrides, scene_t **scene,
+                        sim_options_t *o) {
+  CHECK(restart_refuses(dir, noverride, overrides));
+  char path[4200], here[4200];
+  snprintf(path, sizeof path, "%s/scene.ini", dir);
+  snprintf(here, sizeof here, "output.dir=%s", dir);
+  char **all = malloc((size_t)(noverride + 1) * sizeof *all);
+  if (!all)
+    return err_set(SALTO_ERR_SYSTEM, "out of memory for the command line");
+  memcpy(all, overrides, (size_t)noverride * sizeof *all);
+  all[noverride] = here;
+  const int rc = load_scene(path, noverride + 1, all, scene, o);
+  free(all);
+  return rc;
+}
+
 /* restart: the folder of a run to continue (its scene.ini and checkpoint.h5),
- * or NULL for a new run of the scene at path. */
+ * or NULL for a new run of the scene at path. Nothing is written before every
+ * check has passed: the scene, the ranks, the memory, the checkpoint, the
+ * folder. */
 static int run_scene(const char *path, const char *restart, int noverride, char **overrides) {
   scene_t *scene = NULL;
   sim_options_t o = {0};
   sim_t *sim = NULL;
-  char restart_scene[4200];
-  if (restart)
-    snprintf(restart_scene, sizeof restart_scene, "%s/scene.ini", restart), path = restart_scene;
-  int rc = load_scene(path, noverride, overrides, &scene, &o);
-  if (!rc && restart)
-    snprintf(o.output_dir, sizeof o.output_dir, "%s", restart);
-  /* A restart writes nothing before its checkpoint has been accepted. */
-  if (!rc && !restart)
-    rc = prepare_output(scene, &o);
+  int rc = restart ? load_restart(restart, noverride, overrides, &scene, &o)
+                   : load_scene(path, noverride, overrides, &scene, &o);
   if (!rc) {
     sim_options_print(&o, MPI_COMM_WORLD);
     rc = sim_create(MPI_COMM_WORLD, &o, &sim);
   }
   if (!rc && restart)
     rc = sim_restore(sim);
-  if (!rc && restart)
-    rc = prepare_output(scene, &o);
-  if (!rc) {
-    const int run_rc = sim_run(sim);
-    rc = sim_write_outputs(sim, run_rc);
-    if (!rc)
-      rc = run_rc; /* its message is still the one stored */
-  }
+  if (!rc)
+    rc = prepare_output(scene, &o, restart != NULL);
+  if (!rc)
+    rc = sim_write_outputs(sim, sim_run(sim)); /* the run's own failure, if any, first */
   sim_free(&sim);
   sim_options_free(&o);
   scene_free(&scene);
@@ -192,6 +242,7 @@ static int info_option(int argc, char **argv, int rank, int *rc) {
 
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
+  io_quiet();
   int rank = 0, rc = SALTO_OK;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (info_option(argc, argv, rank, &rc)) {

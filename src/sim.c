@@ -294,6 +294,7 @@ void sim_catch_signals(void) {
   sa.sa_handler = request_stop;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGTERM, &sa, NULL);
+  sigaction(SIGINT, &sa, NULL);
   sigaction(SIGUSR1, &sa, NULL);
 }
 
@@ -864,9 +865,10 @@ static int write_summary(FILE *out, const void *ctx) {
   fprintf(out, "{\n");
   json_string(out, "git_revision", SALTO_GIT_REV, ",");
   json_string(out, "precision", LB_PRECISION, ",");
-  json_string(out, "status", m->status == SALTO_OK        ? "finished"
-                             : m->status == SALTO_STOPPED ? "checkpointed"
-                                                          : "unstable", ",");
+  json_string(out, "status", m->status == SALTO_OK             ? "finished"
+                             : m->status == SALTO_STOPPED      ? "checkpointed"
+                             : m->status == SALTO_ERR_UNSTABLE ? "unstable"
+                                                               : "failed", ",");
   json_string(out, "message", s->failure, ",");
   fprintf(out, "  \"steps\": %ld,\n  \"ranks\": %d,\n", s->step, s->size);
   fprintf(out, "  \"run\": {\n");
@@ -928,20 +930,11 @@ static int reference_error(const sim_t *s, const diag_totals_t *final, double *e
   return SALTO_OK;
 }
 
-int sim_write_outputs(sim_t *s, int status) {
-  summary_t m = {.s = s, .status = status};
-  CHECK(diag_totals(s->lb, &m.final));
-  CHECK(reference_error(s, &m.final, &m.ref_error));
-  CHECK(conduit_numbers(s, &m.c));
-  CHECK(gather_perf(s, &m.p));
-  conduit_print(s, &m.c);
-  if (s->rank == 0) {
-    saltation_print(s);
-    ringing_print(s);
-  }
+/* Collective: fields.h5 and trajectories.h5 (each name with suffix). */
+static int write_state(sim_t *s, const char *suffix) {
   char path[4200];
   if (s->o->write_fields) {
-    snprintf(path, sizeof path, "%s/fields.h5", s->o->output_dir);
+    snprintf(path, sizeof path, "%s/fields%s.h5", s->o->output_dir, suffix);
     io_snapshot_info_t info = {.box = {.n = {s->o->n[0], s->o->n[1], s->o->n[2]}},
                                .region = "domain",
                                .fields = IO_DENSITY | IO_VELOCITY | IO_SOLID |
@@ -957,12 +950,38 @@ int sim_write_outputs(sim_t *s, int status) {
   }
   int rc = SALTO_OK;
   if (s->trajectory) {
-    snprintf(path, sizeof path, "%s/trajectories.h5", s->o->output_dir);
+    snprintf(path, sizeof path, "%s/trajectories%s.h5", s->o->output_dir, suffix);
     rc = trajectory_write(s->trajectory, path, s->o->fingerprint);
   }
-  if (s->rank == 0 && !rc) {
-    snprintf(path, sizeof path, "%s/summary.json", s->o->output_dir);
-    rc = io_write_atomic(path, write_summary, &m);
-  }
   return err_agree(s->comm, rc);
+}
+
+/* A run that failed to write (a full disk) writes only summary.json, which
+ * says so; a diverged one writes its state under names of its own, beside the
+ * good state a restart began from (fields.h5, summary.json) and the last
+ * checkpoint, which it leaves as they are. Returns the first failure. */
+int sim_write_outputs(sim_t *s, int status) {
+  summary_t m = {.s = s, .status = status};
+  CHECK(diag_totals(s->lb, &m.final));
+  CHECK(reference_error(s, &m.final, &m.ref_error));
+  CHECK(conduit_numbers(s, &m.c));
+  CHECK(gather_perf(s, &m.p));
+  conduit_print(s, &m.c);
+  if (s->rank == 0) {
+    saltation_print(s);
+    ringing_print(s);
+  }
+  const char *suffix = status == SALTO_ERR_UNSTABLE ? "_unstable" : "";
+  if (status == SALTO_OK || status == SALTO_STOPPED || status == SALTO_ERR_UNSTABLE) {
+    const int rc = write_state(s, suffix);
+    if (rc) {
+      m.status = rc;
+      snprintf(s->failure, sizeof s->failure, "%s", err_message());
+    }
+  }
+  char path[4200];
+  snprintf(path, sizeof path, "%s/summary%s.json", s->o->output_dir, suffix);
+  const int written = err_agree(s->comm, s->rank == 0 ? io_write_atomic(path, write_summary, &m)
+                                                      : SALTO_OK);
+  return m.status != SALTO_OK ? err_set(m.status, "%s", s->failure) : written;
 }

@@ -99,6 +99,7 @@ const scene_key_t sim_keys[] = {
     {"diagnostics", "check_interval", SCENE_INT, "", "100", 2, COUNT, 0, 0, NULL, "steps between stability checks (NaN, runaway velocity)"},
     {"run", "progress_interval", SCENE_INT, "", "1000", 2, COUNT, 0, 0, NULL, "steps between progress lines"},
     {"output", "dir", SCENE_STRING, "", "auto", 0, 0, 0, 0, NULL, "output folder; auto: output/<scene file name without .ini>"},
+    {"output", "overwrite", SCENE_BOOL, "", "false", 0, 0, 0, 0, NULL, "a new run into a folder that holds another run's outputs removes them first (only the files salto writes); false: such a folder is refused"},
     {"output", "checkpoint_interval", SCENE_INT, "", "0", 0, COUNT, 0, 0, NULL, "steps between checkpoints (rounded up to diagnostics.check_interval; 0: only on SIGTERM or SIGUSR1)"},
     {"output", "fields", SCENE_BOOL, "", "true", 0, 0, 0, 0, NULL, "write density, velocity and the solid mask of the whole domain to fields.h5 (float64, with fields.xmf) at the end"},
     {"output", "snapshot_interval", SCENE_REAL, "s", "0", 0, INF, 0, 0, NULL, "simulated time between snapshots (snapshots/snap_NNNNNN.h5 and .xmf, and snapshots.xmf), rounded to whole step pairs, the first of the initial state; 0: none"},
@@ -603,6 +604,7 @@ int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
   }
   output_dir_from_scene(s, o->output_dir, sizeof o->output_dir);
   o->write_fields = scene_bool(s, "output.fields");
+  o->overwrite = scene_bool(s, "output.overwrite");
   const long every = scene_int(s, "output.checkpoint_interval"), check = o->check_interval;
   o->checkpoint_interval = (every + check - 1) / check * check;
   size_t len = 0;

@@ -6,9 +6,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "buffer.h"
 #include "error.h"
+#include "io.h"
 #include "version.h"
 
 enum { SERIES = 5 }; /* position, velocity, angular velocity, force, torque */
@@ -226,7 +228,7 @@ trajectory_hops_t trajectory_hops(const trajectory_t *t, int k) {
 #define H5_TRY(call)                                                                     \
   do {                                                                                   \
     if ((call) < 0) {                                                                    \
-      rc = err_set(SALTO_ERR_SYSTEM, "%s: writing the trajectories failed (%s)", path, #call); \
+      rc = err_set(SALTO_ERR_SYSTEM, "%s: cannot write: %s", path, io_h5_reason(#call)); \
       goto done;                                                                         \
     }                                                                                    \
   } while (0)
@@ -339,10 +341,12 @@ int trajectory_write(const trajectory_t *t, const char *path, const char *scene_
 done:
   if (grp >= 0) H5Gclose(grp);
   if (file >= 0 && H5Fclose(file) < 0 && !rc)
-    rc = err_set(SALTO_ERR_SYSTEM, "cannot close '%s'", tmp);
+    rc = err_set(SALTO_ERR_SYSTEM, "%s: cannot write: %s", path, io_h5_reason("H5Fclose"));
   free(ids);
   if (!rc && rename(tmp, path) != 0)
     rc = err_set(SALTO_ERR_SYSTEM, "cannot rename '%s': %s", tmp, strerror(errno));
+  if (rc)
+    unlink(tmp);
   return rc;
 }
 
