@@ -90,8 +90,9 @@ $(BUILD)/version.h: FORCE | $(BUILD)/obj
 	line="#define SALTO_GIT_REV \"$$rev\""; \
 	[ "$$(cat $@ 2>/dev/null)" = "$$line" ] || echo "$$line" > $@
 
+# The demo's folder is its own: each make run replaces the last one's outputs.
 run: all
-	$(SALTO_MPIRUN) -np $(NP) $(BUILD)/salto $(SCENE)
+	$(SALTO_MPIRUN) -np $(NP) $(BUILD)/salto $(SCENE) output.overwrite=true
 
 # The analytic tests also run on the float32 build: its sweeps collide in float
 # (and test_trade.sh compares its salto with float64's).

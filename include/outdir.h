@@ -11,8 +11,9 @@
  * first one found named in first; 0 if not or dir does not exist. */
 int outdir_holds_run(const char *dir, char *first, size_t len);
 
-/* Removes the outputs of a run from dir (scene.ini and snapshots/ included,
- * the folder snapshots/ only if nothing else is in it), nothing else. */
+/* Removes the outputs of a run from dir (snapshots/ included, the folder
+ * only if nothing else is in it), nothing else; scene.ini stays for the new
+ * run to replace. */
 int outdir_clear(const char *dir);
 
 #endif

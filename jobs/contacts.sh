@@ -83,7 +83,7 @@ for c in "${list[@]}"; do
   mkdir -p "$dir"
   read -ra keys <<<"${overrides[$c]}"
   echo "contacts.sh: $c: ${keys[*]:-the scene as it is}"
-  if ! "${launch[@]}" "$SALTO" input/paper/q0.58-d10.ini output.dir="$dir" output.fields=false \
+  if ! "${launch[@]}" "$SALTO" input/paper/q0.58-d10.ini output.dir="$dir" output.overwrite=true output.fields=false \
       output.snapshot_interval=0 "${keys[@]}" >"$dir/log" 2>&1; then
     tail -3 "$dir/log" >&2
     die "$c: salto failed (its log: $dir/log)"

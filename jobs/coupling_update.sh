@@ -40,7 +40,7 @@ for update in pair step; do
     dir="$OUT/$update-$op"
     # TRT and MRT are outside the measured stable map at this tau (input/stability.md)
     "${launch[@]}" "$SALTO" input/paper/q0.58-d10.ini grains.update=$update collision.operator=$op \
-      flow.force_unstable=true time.duration="$DURATION" output.dir="$dir" \
+      flow.force_unstable=true time.duration="$DURATION" output.dir="$dir" output.overwrite=true \
       output.snapshot_interval=0 output.fields=false >"$dir.log" 2>&1
     rc=$?
     status=$([ $rc = 0 ] && echo finished || { [ $rc = 3 ] && echo unstable || echo "failed($rc)"; })

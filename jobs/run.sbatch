@@ -10,8 +10,11 @@
 # exits with status 4, and the job submits itself again, which continues the
 # run from OUTDIR/checkpoint.h5, until the run is finished.
 # Without Slurm the same script runs plain mpirun (NP ranks, default 2; the
-# command from MPIRUN, e.g. "mpirun --allow-run-as-root" as root); a run
-# stopped by a signal is continued by running the script again.
+# command from MPIRUN, e.g. "mpirun --allow-run-as-root" as root).
+# Stopping it: TERM, INT or HUP to this script (kill, Ctrl-C, scancel) make
+# salto checkpoint and stop, and the script exits 4 without resubmitting; run
+# it again to continue. This is the supported way to stop a run: plain mpirun
+# on TERM or INT kills the ranks a second later and exits 1 (docs/reliability.md).
 # Run it from the salto folder (or submit from there): it uses build/salto, or
 # the binary SALTO names (SALTO=build/single/salto: float32 storage, about
 # twice as fast; the continuation inherits it).
@@ -35,17 +38,18 @@ else
   launch+=(-np "${NP:-2}")
 fi
 
-# The batch shell gets the signal: pass it on to salto and wait for it.
-"${launch[@]}" "$SALTO" "${args[@]}" &
-child=$!
-trap 'kill -USR1 $child 2>/dev/null' USR1 TERM
-wait $child
+# The batch shell gets the signals: salto_run passes them on to salto, which
+# checkpoints and exits 4.
+. jobs/launch.sh
+salto_run "${launch[@]}" "$SALTO" "${args[@]}"
 rc=$?
-while [ $rc -gt 128 ] && kill -0 $child 2>/dev/null; do # wait was interrupted by the trap
-  wait $child
-  rc=$?
-done
 
+# Only the time limit's USR1 continues the run by itself: a run stopped by
+# the user (scancel, kill, Ctrl-C) stays stopped, with its checkpoint.
+if [ $rc = 4 ] && [ "$stopped_by" != USR1 ]; then
+  echo "run.sbatch: stopped${stopped_by:+ on SIG$stopped_by} with a checkpoint; run this script again to continue" >&2
+  exit 4
+fi
 if [ $rc = 4 ]; then
   if [ -n "${SLURM_JOB_ID:-}" ]; then
     # The continuation keeps what this job was submitted with: its ranks, nodes,

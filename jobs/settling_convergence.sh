@@ -21,7 +21,7 @@ while read -r name nodes dt op; do
   dir="$OUT/$name"
   "${launch[@]}" "$SALTO" input/settling_box.ini grid.dx="$dx mm" grid.cells_x="$nxy" \
     grid.cells_y="$nxy" grid.cells_z="$nz" time.dt="$dt ms" collision.operator="$op" \
-    output.dir="$dir" </dev/null >"$dir.log" 2>&1 || { echo "$name failed: $(tail -1 "$dir.log")"; exit 1; }
+    output.dir="$dir" output.overwrite=true </dev/null >"$dir.log" 2>&1 || { echo "$name failed: $(tail -1 "$dir.log")"; exit 1; }
   echo "$name done"
   runs+=("$dir")
 done <<'CASES'

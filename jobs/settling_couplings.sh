@@ -25,7 +25,7 @@ ref=$(awk 'BEGIN { pi = 3.141592653589793; a = 4e-3; mu = 0.1; V = 4 / 3 * pi * 
 } >"$OUT/settling_couplings.md"
 for c in ladd diffuse hdbb; do
   dir="$OUT/$c"
-  "${launch[@]}" "$SALTO" tests/scenes/grain_settling.ini grains.coupling=$c output.dir="$dir" \
+  "${launch[@]}" "$SALTO" tests/scenes/grain_settling.ini grains.coupling=$c output.dir="$dir" output.overwrite=true \
     </dev/null >"$dir.log" 2>&1
   rc=$?
   if [ $rc = 3 ]; then # diverged: the row says where

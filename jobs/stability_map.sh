@@ -63,7 +63,7 @@
 # If no midpoint was stable, 0.5 is run; unstable there gives tau_min = nan.
 #
 # A run is stable if salto exits 0 and summary.json says "finished"; exit 3 with
-# "unstable" is unstable (salto checks every 50 steps and at the last for NaN
+# "unstable" in summary_unstable.json is unstable (salto checks every 50 steps and at the last for NaN
 # or a speed above cs); anything else stops the script with the run's log.
 #
 # Outputs in DIR: stability_map.csv (operator,smagorinsky,mach,tau_min,
@@ -215,9 +215,11 @@ run_case() {
     diagnostics.check_interval=$CHECK run.progress_interval=1000000000 output.fields=false \
     flow.force_unstable=true \
     ${extra[@]+"${extra[@]}"} </dev/null >"$dir.log" 2>&1 || rc=$?
-  status=$(sed -n 's/.*"status": "\([a-z]*\)".*/\1/p' "$dir/summary.json" 2>/dev/null || true)
-  ran=$(sed -n 's/^  "steps": \([0-9]*\),/\1/p' "$dir/summary.json" 2>/dev/null || true)
-  ke=$(sed -n 's/.*"kinetic_energy_ratio": \([-0-9.eE+]*\).*/\1/p' "$dir/summary.json" 2>/dev/null || true)
+  local summary=$dir/summary.json # a diverged run's is summary_unstable.json
+  [ -f "$summary" ] || summary=$dir/summary_unstable.json
+  status=$(sed -n 's/.*"status": "\([a-z]*\)".*/\1/p' "$summary" 2>/dev/null || true)
+  ran=$(sed -n 's/^  "steps": \([0-9]*\),/\1/p' "$summary" 2>/dev/null || true)
+  ke=$(sed -n 's/.*"kinetic_energy_ratio": \([-0-9.eE+]*\).*/\1/p' "$summary" 2>/dev/null || true)
   if [ $rc = 0 ] && [ "$status" = finished ] && [ "$ran" = "$steps" ]; then
     result=stable
     if [ $strict = 1 ] && ! awk -v e="$ke" 'BEGIN { exit !(e ~ /^[0-9.eE+-]+$/ && e + 0 <= 1) }'; then
@@ -231,7 +233,7 @@ run_case() {
     cat "$dir.log" >&2
     exit 1
   fi
-  vmax=$(sed -n 's/.*"max_speed": \([-0-9.eE+]*\).*/\1/p' "$dir/summary.json")
+  vmax=$(sed -n 's/.*"max_speed": \([-0-9.eE+]*\).*/\1/p' "$summary")
   vmax=$(awk -v v="${vmax:-nan}" -v u="$u0" 'BEGIN { printf "%.4g", v / u }')
   echo "$op,$c,$ma,$x,$result,$ran,$steps,$((SECONDS - t0)),${ke:-nan},$vmax" >>"$out/runs.csv"
   printf '  %-11s C=%-5s Ma=%-5s tau-1/2=%-9s %-8s (%s/%s steps, E/E0 %.3g, max|u|/U0 %s)\n' \

@@ -39,7 +39,8 @@ fi
 if [ -f "$dir/checkpoint.h5" ]; then
   args=(--restart "$dir") how="continued from its checkpoint"
 else
-  args=("$dir/scene.ini" output.dir="$dir") how=started
+  # The folder is this run's own: what an interrupted start left is replaced.
+  args=("$dir/scene.ini" output.dir="$dir" output.overwrite=true) how=started
 fi
 if [ -n "${SLURM_JOB_ID:-}" ]; then
   launch=(srun)
@@ -52,16 +53,10 @@ echo "$(hostname) $$ ${SLURM_JOB_ID:-}" >"$dir/running"
 echo "=== sweep.sbatch $(date '+%F %T'): $how: ${launch[*]} $SALTO ${args[*]}" >>"$dir/log"
 echo "$name: $how"
 t0=$SECONDS
-"${launch[@]}" "$SALTO" "${args[@]}" </dev/null >>"$dir/log" 2>&1 &
-child=$!
-stopped=0
-trap 'stopped=1; kill -USR1 $child 2>/dev/null' USR1 TERM INT
-wait $child
+. jobs/launch.sh # salto_run: TERM, INT or USR1 here make salto checkpoint and stop
+salto_run "${launch[@]}" "$SALTO" "${args[@]}" >>"$dir/log" 2>&1
 rc=$?
-while [ $rc -gt 128 ] && kill -0 $child 2>/dev/null; do # wait was interrupted by the trap
-  wait $child
-  rc=$?
-done
+stopped=$([ -n "$stopped_by" ] && echo 1 || echo 0)
 rm -f "$dir/running"
 if [ $stopped = 0 ] || [ $rc = 0 ] || [ $rc = 4 ]; then
   echo $rc >"$dir/exit.tmp" && mv "$dir/exit.tmp" "$dir/exit"
@@ -70,7 +65,8 @@ fi
 case $rc in
   0) echo "$name: finished in $((SECONDS - t0)) s" ;;
   4)
-    if [ -n "${SLURM_JOB_ID:-}" ]; then
+    # Only the time limit's USR1 resubmits: a task stopped by scancel stays stopped.
+    if [ -n "${SLURM_JOB_ID:-}" ] && [ "$stopped_by" = USR1 ]; then
       mapfile -t opts <"$sweep/sbatch.args"
       echo "$name: checkpointed; submitting the continuation"
       job=$(sbatch --parsable --array="$index" "${opts[@]}" jobs/sweep.sbatch "$sweep") || exit 1

@@ -197,7 +197,7 @@ salto_once() {
   local dir=$1 bin=$2 rc=0
   shift 2
   mkdir -p "$dir"
-  "${launch[@]}" "$bin" "$@" output.dir="$dir" run.progress_interval=1000000000 \
+  "${launch[@]}" "$bin" "$@" output.dir="$dir" output.overwrite=true run.progress_interval=1000000000 \
     </dev/null >"$dir/log" 2>&1 || rc=$?
   [ $rc = 0 ] || failed "$dir" "salto exited $rc"
 }

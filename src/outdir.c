@@ -89,7 +89,9 @@ int outdir_holds_run(const char *dir, char *first, size_t len) {
 }
 
 static int remove_file(const char *path, const char *name, void *ctx) {
-  (void)name, (void)ctx;
+  (void)ctx;
+  if (strcmp(name, "scene.ini") == 0) /* replaced whole by the new run's, never lost */
+    return SALTO_OK;
   return unlink(path) == 0 || errno == ENOENT
              ? SALTO_OK
              : err_set(SALTO_ERR_SYSTEM, "cannot remove '%s': %s", path, strerror(errno));
