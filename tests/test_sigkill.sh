@@ -63,20 +63,27 @@ finish_run() {
   grep -qs '"status": "finished"' "$dir/summary.json"
 }
 
-equal=0
-for trial in $(seq "$TRIALS"); do
-  dir=$WORK/kill$trial
+# A kill that lands after the run finished tests nothing: it is drawn again
+# (at most TRIALS more times).
+equal=0 trial=0 late=0 midwrite=0
+while [ $trial -lt "$TRIALS" ] && [ $late -le "$TRIALS" ]; do
+  dir=$WORK/kill$((trial + late + 1))
   np=$((1 + RANDOM % 3))
   delay=$(((RANDOM * 32768 + RANDOM) % length))
   kill_at "$dir" $np $delay
+  case $moment in too\ late*) late=$((late + 1)); echo "killed at $delay ms: $moment; drawn again"; continue ;; esac
+  case $moment in *writing*) midwrite=$((midwrite + 1)) ;; esac
+  trial=$((trial + 1))
   if finish_run "$dir" && [ "$(hash "$dir")" = "$ref" ] && [ "$(conduit "$dir")" = "$(conduit "$WORK/ref")" ] &&
     h5same "$WORK/ref/fields.h5" "$dir/fields.h5"; then
     equal=$((equal + 1))
-    pass "trial $trial: $np ranks killed at $delay ms of $length ($moment);$legs: bitwise equal"
+    pass "trial $trial: $np ranks killed at $delay ms of $length ($moment), then$legs: bitwise equal"
   else
-    fail "trial $trial: $np ranks killed at $delay ms ($moment);$legs: differs or did not finish"
+    fail "trial $trial: $np ranks killed at $delay ms ($moment), then$legs: differs or did not finish"
     tail -3 "$dir.log"
   fi
 done
-echo "SIGKILL trials: $equal of $TRIALS bitwise equal to the uninterrupted run ($ref)"
+[ $trial = "$TRIALS" ] || fail "only $trial of $TRIALS kills landed before the run finished"
+echo "SIGKILL trials: $equal of $trial bitwise equal to the uninterrupted run ($ref);" \
+  "$midwrite killed while writing a file; $late kills after the end drawn again"
 finish
