@@ -39,8 +39,7 @@ fi
 if [ -f "$dir/checkpoint.h5" ]; then
   args=(--restart "$dir") how="continued from its checkpoint"
 else
-  # The folder is this run's own: what an interrupted start left is replaced.
-  args=("$dir/scene.ini" output.dir="$dir" output.overwrite=true) how=started
+  args=("$dir/scene.ini" output.dir="$dir") how=started
 fi
 if [ -n "${SLURM_JOB_ID:-}" ]; then
   launch=(srun)

@@ -248,7 +248,9 @@ check_runs() {
       die "$sweep: runs $((seen[$name] - 1)) and $c would share the folder $name: name the values apart (a variable or a variant's label)"
     seen[$name]=$((c + 1)) names+=("$name") runs+=("$scene${ovr[*]+ ${ovr[*]@Q}}")
     while [ "$(jobs -rp | wc -l)" -ge "$ncpu" ]; do wait -n; done
-    { OMPI_MCA_ess_singleton_isolated=1 "$SALTO" --check "$scene" ${ovr[@]+"${ovr[@]}"} output.dir="$out/runs/$name" >"$tmp/$c.ini" 2>"$tmp/$c.err"
+    # The run folders are the sweep's own: a run started again replaces what
+    # an interrupted start left there (output.overwrite).
+    { OMPI_MCA_ess_singleton_isolated=1 "$SALTO" --check "$scene" ${ovr[@]+"${ovr[@]}"} output.dir="$out/runs/$name" output.overwrite=true >"$tmp/$c.ini" 2>"$tmp/$c.err"
       echo $? >"$tmp/$c.rc"; } &
   done
   wait

@@ -134,22 +134,16 @@ static int restart_refuses(const char *dir, int noverride, char **overrides) {
   return SALTO_OK;
 }
 
-/* Loads the scene of the run in dir, with overrides, its output.dir set to
- * dir (where the folder is now). */
+/* Loads the scene of the run in dir, with overrides; the run goes on in dir
+ * (the folder it is in now). */
 static int load_restart(const char *dir, int noverride, char **overrides, scene_t **scene,
                         sim_options_t *o) {
   CHECK(restart_refuses(dir, noverride, overrides));
-  char path[4200], here[4200];
+  char path[4200];
   snprintf(path, sizeof path, "%s/scene.ini", dir);
-  snprintf(here, sizeof here, "output.dir=%s", dir);
-  char **all = malloc((size_t)(noverride + 1) * sizeof *all);
-  if (!all)
-    return err_set(SALTO_ERR_SYSTEM, "out of memory for the command line");
-  memcpy(all, overrides, (size_t)noverride * sizeof *all);
-  all[noverride] = here;
-  const int rc = load_scene(path, noverride + 1, all, scene, o);
-  free(all);
-  return rc;
+  CHECK(load_scene(path, noverride, overrides, scene, o));
+  snprintf(o->output_dir, sizeof o->output_dir, "%s", dir);
+  return SALTO_OK;
 }
 
 /* restart: the folder of a run to continue (its scene.ini and checkpoint.h5),
