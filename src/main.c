@@ -26,7 +26,8 @@ static const char usage[] =
     "                                                 defaults: the paper's pipe and bed)\n"
     "       salto --version\n"
     "Exit status: 0 done, 1 system error, 2 bad input, 3 the run went unstable,\n"
-    "4 stopped on SIGTERM/SIGUSR1 after writing a checkpoint.\n";
+    "4 stopped on SIGTERM/SIGINT/SIGUSR1 after writing a checkpoint (to stop a run\n"
+    "under mpirun, signal jobs/run.sbatch or the ranks, or send mpirun SIGUSR1).\n";
 
 /* Root reads the file; every rank gets its text (collective). */
 static int read_scene_text(const char *path, char **text, long *len) {
