@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A disk that fills, on 1 and 2 ranks, on a small tmpfs (needs root, as in
-# CI): during a checkpoint, during fields.h5, at the start (scene.ini), and
-# under a rerun over a good run. Each ends without a hang with exit 1 and one
+# CI): during a checkpoint, during fields.h5, at the start (scene.ini), out
+# of inodes at a checkpoint, and under a rerun over a good run. Each ends without a hang with exit 1 and one
 # line naming the file and the reason (a rerun over a run: exit 2, refused),
 # no .tmp left, the previous checkpoint intact (the run continues from it
 # bitwise equal to an uninterrupted run) and summary.json saying "failed"
@@ -78,6 +78,13 @@ for np in 1 2; do
   expect_failed fields-$np "^$D/r/fields\.h5: cannot write: .*; 0 kB were free on its file system$" "$D/r"
   grep -q '"status": "failed"' "$D/r/summary.json" 2>/dev/null &&
     pass "fields-$np: summary.json says failed" || fail "fields-$np: no summary.json saying failed"
+
+  # Out of inodes: scene.ini is made, checkpoint.h5.tmp cannot be (MPI-IO's
+  # own error, not a short write).
+  umount "$D" 2>/dev/null
+  mount -t tmpfs -o size=10m,nr_inodes=3 tmpfs "$D" || fail "cannot mount a tmpfs of 3 inodes"
+  run inodes-$np $np $S output.dir="$D/r" "$LONG" output.checkpoint_interval=800
+  expect_failed inodes-$np "^$D/r/checkpoint\.h5: cannot write: MPI_ERR_NO_SPACE: no space left on device \(H5Fcreate\)" "$D/r"
 
   # Not even scene.ini fits.
   disk 8k
