@@ -11,6 +11,10 @@ set -u
 
 C=tests/scenes/invariance_conduit.ini
 G=tests/scenes/invariance_grains.ini
+# The conduit made to diverge (as in test_sweep.sh): stable up to step 200, at
+# step 300 not.
+DIVERGES=(collision.operator=bgk collision.smagorinsky=0 fluid.viscosity=1e-8 "inlet.flow_rate=0.05 L/s"
+  flow.force_unstable=true output.checkpoint_interval=200)
 sums() { (cd "$1" && find . -type f | sort | xargs md5sum); }
 run() { # NAME NP ARGS...: stderr in $WORK/NAME.err, the exit status in $rc
   local name=$1 np=$2
@@ -64,7 +68,7 @@ run split_new 3 $C output.dir="$WORK/new" grid.cells_x=2
 
 # A restart cannot move the run or empty its folder.
 R=$WORK/r
-run leg 2 $C output.dir="$R" "time.duration=75 s" output.checkpoint_interval=12000
+run leg 2 $C output.dir="$R" "${DIVERGES[@]}" "time.duration=1.25 s"
 [ $rc = 0 ] && [ -f "$R/checkpoint.h5" ] || fail "the first leg (exit $rc) left no checkpoint"
 refused restart_dir "^command line: output\.dir: a restart continues the run in $R and cannot take it" \
   "$R" 2 --restart "$R" output.dir="$WORK/elsewhere"
@@ -72,11 +76,10 @@ refused restart_dir "^command line: output\.dir: a restart continues the run in 
 refused restart_overwrite "^command line: output\.overwrite: a restart continues the run in $R" \
   "$R" 2 --restart "$R" output.overwrite=true
 
-# A diverged restart (this scene diverges at step 12800, past 80 s): the
-# first leg's outputs stay as they were.
+# A diverged restart: the first leg's outputs (200 steps) stay as they were.
 before=$(cd "$R" && md5sum fields.h5 summary.json checkpoint.h5)
-run diverged 2 --restart "$R" "time.duration=100 s"
-if [ $rc = 3 ] && grep -q "^unstable at step 12800" "$WORK/diverged.err"; then
+run diverged 2 --restart "$R" "time.duration=5 s"
+if [ $rc = 3 ] && grep -q "^unstable at step 300" "$WORK/diverged.err"; then
   pass "diverged restart: exit 3, $(cat "$WORK/diverged.err")"
 else
   fail "diverged restart: exit $rc"; cat "$WORK/diverged.err"
@@ -90,10 +93,10 @@ grep -q '"status": "unstable"' "$R/summary_unstable.json" 2>/dev/null && [ -f "$
 
 # A new run that diverges: its checkpoints (taken while it was stable) stay,
 # and it writes no fields.h5 or summary.json.
-run diverged_new 2 $C output.dir="$WORK/d" "time.duration=100 s" output.checkpoint_interval=4000
-if [ $rc = 3 ] && grep -q "^checkpoint  step 12000 " "$WORK/diverged_new.out" && [ -f "$WORK/d/checkpoint.h5" ] && [ ! -e "$WORK/d/fields.h5" ] && [ ! -e "$WORK/d/summary.json" ] &&
+run diverged_new 2 $C output.dir="$WORK/d" "${DIVERGES[@]}" "time.duration=5 s"
+if [ $rc = 3 ] && grep -q "^checkpoint  step 200 " "$WORK/diverged_new.out" && [ -f "$WORK/d/checkpoint.h5" ] && [ ! -e "$WORK/d/fields.h5" ] && [ ! -e "$WORK/d/summary.json" ] &&
   grep -q '"status": "unstable"' "$WORK/d/summary_unstable.json"; then
-  pass "diverged new run: exit 3, checkpoint of step 12000 kept, its state only under _unstable names"
+  pass "diverged new run: exit 3, checkpoint of step 200 kept, its state only under _unstable names"
 else
   fail "diverged new run: exit $rc: $(ls "$WORK/d" | tr '\n' ' ')"
 fi

@@ -11,8 +11,8 @@ set -u
 TRIALS=${SIGKILL_TRIALS:-3}
 RANDOM=${SIGKILL_SEED:-1}
 S=tests/scenes/invariance_conduit.ini
-# 12000 steps (this scene diverges at step 12800), a checkpoint every 400.
-ARGS=("time.duration=75 s" output.checkpoint_interval=400 run.progress_interval=1000000)
+# 4800 steps, a checkpoint every 200.
+ARGS=("time.duration=30 s" output.checkpoint_interval=200 run.progress_interval=1000000)
 hash() { sed -n 's/.*"state_hash": "\([0-9a-f]*\)".*/\1/p' "$1/summary.json"; }
 conduit() { sed -n '/"conduit"/,/}/p' "$1/summary.json"; }
 now_ms() { echo $(($(date +%s%N) / 1000000)); }

@@ -10,7 +10,7 @@ set -u
 . "$(dirname "$0")/lib.sh"
 
 S=tests/scenes/invariance_conduit.ini
-LONG="time.duration=75 s" # 12000 steps (this scene diverges at step 12800)
+LONG="time.duration=30 s" # 4800 steps: the signal comes after step 200
 hash() { sed -n 's/.*"state_hash": "\([0-9a-f]*\)".*/\1/p' "$1/summary.json"; }
 export SALTO MPIRUN="$SALTO_MPIRUN --quiet"
 
