@@ -64,9 +64,10 @@ finish_run() {
 }
 
 # A kill that lands after the run finished tests nothing: it is drawn again
-# (at most TRIALS more times).
+# (at most 3 TRIALS + 5 times: the machine may have become faster since the
+# uninterrupted run was timed).
 equal=0 trial=0 late=0 midwrite=0
-while [ $trial -lt "$TRIALS" ] && [ $late -le "$TRIALS" ]; do
+while [ $trial -lt "$TRIALS" ] && [ $late -le $((3 * TRIALS + 5)) ]; do
   dir=$WORK/kill$((trial + late + 1))
   np=$((1 + RANDOM % 3))
   delay=$(((RANDOM * 32768 + RANDOM) % length))
