@@ -12,8 +12,9 @@
 # (salto --restart), any other starts from its scene.ini. As in run.sbatch,
 # Slurm sends USR1 two minutes before the limit, salto checkpoints and exits 4,
 # and the task submits itself again: the same array index, with the sweep's
-# sbatch options (SWEEPDIR/sbatch.args). Outside Slurm, TERM, INT or USR1 make
-# salto checkpoint and stop; the next jobs/sweep.sh continues it.
+# sbatch options (SWEEPDIR/sbatch.args); a task stopped by scancel (TERM)
+# checkpoints and stays stopped. Outside Slurm, TERM, INT or USR1 make salto
+# checkpoint and stop; the next jobs/sweep.sh continues it.
 # In the run folder: log (salto's output, appended), exit (salto's exit status;
 # not written when the run was stopped from outside and did not exit cleanly,
 # so that it counts as interrupted, not failed), running (host, pid and job id

@@ -3,7 +3,8 @@
 # (kill, scancel) and SIGINT (Ctrl-C) to the launcher jobs/run.sbatch, and
 # SIGINT to the ranks themselves. Each ends with exit 4, a checkpoint and
 # summary.json saying "checkpointed", no .tmp; run.sbatch run again continues
-# it (on 3 ranks) bitwise equal to an uninterrupted run. Plain mpirun cannot
+# it (on 3 ranks) bitwise equal to an uninterrupted run. A second TERM to
+# run.sbatch stops the run at once. Plain mpirun cannot
 # do this (on TERM or INT it kills the ranks a second later and exits 1):
 # docs/reliability.md.
 set -u
@@ -66,6 +67,24 @@ for sig in TERM INT; do
   stopped_well "SIG$sig to run.sbatch" "$WORK/$sig"
   continued_well "SIG$sig to run.sbatch" "$WORK/$sig"
 done
+
+# A second TERM stops the run at once: with no stability check before the
+# end (diagnostics.check_interval), the first cannot be honoured.
+env --default-signal=INT NP=2 jobs/run.sbatch $S "$WORK/twice" "$LONG" diagnostics.check_interval=4800 \
+  run.progress_interval=200 >"$WORK/twice.log" 2>&1 &
+pid=$!
+started "$WORK/twice.log" $pid || fail "TERM twice: the run did not start"
+kill -TERM $pid
+sleep 0.5
+t0=$SECONDS
+kill -TERM $pid
+ended $pid
+if [ $rc != 4 ] && [ $rc != 0 ] && [ $rc != 124 ] && [ $((SECONDS - t0)) -le 10 ] && [ ! -e "$WORK/twice/checkpoint.h5" ] &&
+  grep -q "^salto_run: TERM again: stopping without a checkpoint$" "$WORK/twice.log"; then
+  pass "TERM twice to run.sbatch: stopped within $((SECONDS - t0)) s without a checkpoint (exit $rc)"
+else
+  fail "TERM twice: exit $rc after $((SECONDS - t0)) s"; tail -3 "$WORK/twice.log"
+fi
 
 # SIGINT to the ranks (a terminal's Ctrl-C reaches them too where nothing
 # stands between): they checkpoint and exit 4, and so does mpirun.
