@@ -47,9 +47,9 @@ kill_at() {
 
 # finish_run DIR: continues DIR on 1-3 ranks until it has finished (4 legs at most).
 finish_run() {
-  local dir=$1 leg np
+  local dir=$1 np
   legs=""
-  for leg in 1 2 3 4; do
+  for _ in 1 2 3 4; do
     grep -qs '"status": "finished"' "$dir/summary.json" && return 0
     np=$((1 + RANDOM % 3))
     if [ -f "$dir/checkpoint.h5" ]; then
