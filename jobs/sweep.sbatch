@@ -12,8 +12,9 @@
 # (salto --restart), any other starts from its scene.ini. As in run.sbatch,
 # Slurm sends USR1 two minutes before the limit, salto checkpoints and exits 4,
 # and the task submits itself again: the same array index, with the sweep's
-# sbatch options (SWEEPDIR/sbatch.args). Outside Slurm, TERM, INT or USR1 make
-# salto checkpoint and stop; the next jobs/sweep.sh continues it.
+# sbatch options (SWEEPDIR/sbatch.args); a task stopped by scancel (TERM)
+# checkpoints and stays stopped. Outside Slurm, TERM, INT or USR1 make salto
+# checkpoint and stop; the next jobs/sweep.sh continues it.
 # In the run folder: log (salto's output, appended), exit (salto's exit status;
 # not written when the run was stopped from outside and did not exit cleanly,
 # so that it counts as interrupted, not failed), running (host, pid and job id
@@ -52,16 +53,10 @@ echo "$(hostname) $$ ${SLURM_JOB_ID:-}" >"$dir/running"
 echo "=== sweep.sbatch $(date '+%F %T'): $how: ${launch[*]} $SALTO ${args[*]}" >>"$dir/log"
 echo "$name: $how"
 t0=$SECONDS
-"${launch[@]}" "$SALTO" "${args[@]}" </dev/null >>"$dir/log" 2>&1 &
-child=$!
-stopped=0
-trap 'stopped=1; kill -USR1 $child 2>/dev/null' USR1 TERM INT
-wait $child
+. jobs/launch.sh # salto_run: TERM, INT or USR1 here make salto checkpoint and stop
+salto_run "${launch[@]}" "$SALTO" "${args[@]}" >>"$dir/log" 2>&1
 rc=$?
-while [ $rc -gt 128 ] && kill -0 $child 2>/dev/null; do # wait was interrupted by the trap
-  wait $child
-  rc=$?
-done
+stopped=$([ -n "$stopped_by" ] && echo 1 || echo 0)
 rm -f "$dir/running"
 if [ $stopped = 0 ] || [ $rc = 0 ] || [ $rc = 4 ]; then
   echo $rc >"$dir/exit.tmp" && mv "$dir/exit.tmp" "$dir/exit"
@@ -70,7 +65,8 @@ fi
 case $rc in
   0) echo "$name: finished in $((SECONDS - t0)) s" ;;
   4)
-    if [ -n "${SLURM_JOB_ID:-}" ]; then
+    # Only the time limit's USR1 resubmits: a task stopped by scancel stays stopped.
+    if [ -n "${SLURM_JOB_ID:-}" ] && [ "$stopped_by" = USR1 ]; then
       mapfile -t opts <"$sweep/sbatch.args"
       echo "$name: checkpointed; submitting the continuation"
       job=$(sbatch --parsable --array="$index" "${opts[@]}" jobs/sweep.sbatch "$sweep") || exit 1
