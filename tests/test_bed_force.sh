@@ -38,8 +38,10 @@ at_rest() { # NAME SCENE PRESSURE_PA DENSITY_EXCESS OVERRIDES...
 }
 
 # The paper's d10 conduit: p = d cs^2 rho (dx/dt)^2 = d 33333.3 Pa; 200 steps.
-at_rest paper_denser input/paper/q0.58-d10.ini 333.33333333333333 0.01 time.duration=0.012
-at_rest paper_lighter input/paper/q0.58-d10.ini -1000 -0.03 time.duration=0.012
+at_rest paper_denser input/paper/q0.58-d10.ini 333.33333333333333 0.01 time.duration=0.012 \
+  fluid.hold_density_interval=0
+at_rest paper_lighter input/paper/q0.58-d10.ini -1000 -0.03 time.duration=0.012 \
+  fluid.hold_density_interval=0
 # The jittered bed (no period): (dx/dt)^2 = 0.16 m2/s2; its 200 steps.
 at_rest jittered_denser tests/scenes/invariance_conduit.ini 2.6666666666666667 0.05 \
   fluid.hold_density_interval=0
