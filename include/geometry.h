@@ -49,9 +49,12 @@ int geometry_pack_bed(const geometry_box_t *box, const geometry_bed_t *bed,
                       geometry_sphere_t **out, int *n);
 
 /* Reads spheres from a CSV file of rows `x_mm,y_mm,z_mm,r_mm` (a header line
- * and `#` comments allowed), converted to cells of size dx (m). Messages name
- * the file and line. *out is owned by the caller (free()). */
-int geometry_read_spheres(const char *path, double dx, geometry_sphere_t **out, int *n);
+ * and `#` comments allowed, csv.h), converted to cells of size dx (m). A
+ * sphere whose centre lies outside box, or (with a pipe) wholly outside the
+ * pipe, is refused. Messages name the file and line. *out is owned by the
+ * caller (free()). */
+int geometry_read_spheres(const char *path, double dx, const geometry_box_t *box,
+                          geometry_sphere_t **out, int *n);
 
 /* Height of the highest sphere top above the pipe invert, cells (0: none). */
 double geometry_bed_top(const geometry_t *g);

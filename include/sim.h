@@ -49,6 +49,7 @@ typedef struct {
   double grain_density;       /* kg/m3 */
   double grain_diameter;      /* m */
   coupling_grain_t *grains;   /* owned: the moving grains, lattice units; NULL: none */
+  int *grain_lines;           /* owned: each grain's line of grains.file; 0: the scene's grain */
   int ngrains;
   coupling_options_t coupling; /* its world is filled by sim_create */
   long trajectory_interval;   /* steps between trajectory samples, even */

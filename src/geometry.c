@@ -1,13 +1,13 @@
 #include "geometry.h"
 
 #include <gsl/gsl_rng.h>
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "boundary.h"
+#include "csv.h"
 #include "error.h"
 #include "lattice.h"
 
@@ -159,36 +159,53 @@ int geometry_pack_bed(const geometry_box_t *box, const geometry_bed_t *bed,
   return SALTO_OK;
 }
 
-/* Parses "x,y,z,r" (mm) into s; 0 if the line is not four numbers. */
-static int parse_sphere(const char *line, double dx, geometry_sphere_t *s) {
+/* Why sphere s (cells) cannot lie in box, or NULL: its centre must be inside
+ * the box, and inside a pipe it must reach into the pipe's interior. */
+static const char *sphere_misplaced(const geometry_box_t *box, const geometry_sphere_t *s) {
+  for (int a = 0; a < 3; ++a)
+    if (!(s->c[a] >= 0 && s->c[a] <= box->n[a]))
+      return "its centre is outside the box";
+  if (box->pipe_diameter > 0) {
+    const double dy = s->c[1] - 0.5 * box->n[1], dz = s->c[2] - 0.5 * box->n[2];
+    if (!(sqrt(dy * dy + dz * dz) - s->r < 0.5 * box->pipe_diameter))
+      return "it lies wholly outside the pipe";
+  }
+  return NULL;
+}
+
+/* One row x_mm,y_mm,z_mm,r_mm into s (cells). */
+static int parse_sphere(const csv_t *in, char **f, int n, double dx, const geometry_box_t *box,
+                        geometry_sphere_t *s) {
   double v[4];
-  char tail;
-  if (sscanf(line, " %lf , %lf , %lf , %lf %c", &v[0], &v[1], &v[2], &v[3], &tail) != 4)
-    return 0;
-  for (int a = 0; a < 4; ++a)
-    if (!isfinite(v[a]))
-      return 0;
+  const int got = n == 4 ? csv_numbers(f, 4, v) : 0;
+  if (got == 0 || (got > 0 && !(v[3] > 0)))
+    return csv_error(in, "expected x_mm,y_mm,z_mm,r_mm with r > 0");
+  if (got < 0)
+    return csv_error(in, "a value is not finite");
   for (int a = 0; a < 3; ++a)
     s->c[a] = v[a] * 1e-3 / dx;
   s->r = v[3] * 1e-3 / dx;
-  return s->r > 0;
+  const char *why = sphere_misplaced(box, s);
+  if (why)
+    return csv_error(in, "%s (the box is %.4g x %.4g x %.4g mm%s)", why, box->n[0] * dx * 1e3,
+                     box->n[1] * dx * 1e3, box->n[2] * dx * 1e3,
+                     box->pipe_diameter > 0 ? ", with a pipe along x" : "");
+  return SALTO_OK;
 }
 
-int geometry_read_spheres(const char *path, double dx, geometry_sphere_t **out, int *n) {
+int geometry_read_spheres(const char *path, double dx, const geometry_box_t *box,
+                          geometry_sphere_t **out, int *n) {
   *out = NULL;
   *n = 0;
-  FILE *in = fopen(path, "r");
-  if (!in)
-    return err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno));
-  int cap = 0, lineno = 0, rc = SALTO_OK;
-  char line[512];
+  csv_t *in = NULL;
+  CHECK(csv_open(path, &in));
+  int cap = 0, nf = 0, rc = SALTO_OK;
+  char **f;
   geometry_sphere_t *s = NULL;
-  while (!rc && fgets(line, sizeof line, in)) {
-    ++lineno;
-    line[strcspn(line, "\r\n")] = '\0';
-    const char *t = line + strspn(line, " \t");
-    if (*t == '\0' || *t == '#')
-      continue;
+  while (!(rc = csv_next(in, &f, &nf)) && nf > 0) {
+    double v[4];
+    if (csv_on_first_line(in) && (nf != 4 || !csv_numbers(f, 4, v)))
+      continue; /* the header */
     if (*n == cap) {
       cap = cap ? 2 * cap : 64;
       geometry_sphere_t *grown = realloc(s, (size_t)cap * sizeof *s);
@@ -198,13 +215,11 @@ int geometry_read_spheres(const char *path, double dx, geometry_sphere_t **out, 
       }
       s = grown;
     }
-    if (parse_sphere(t, dx, &s[*n]))
-      ++*n;
-    else if (!(lineno == 1 && *n == 0))
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: '%s': expected x_mm,y_mm,z_mm,r_mm with r > 0",
-                   path, lineno, t);
+    if ((rc = parse_sphere(in, f, nf, dx, box, &s[*n])))
+      break;
+    ++*n;
   }
-  fclose(in);
+  csv_close(&in);
   if (!rc && *n == 0)
     rc = err_set(SALTO_ERR_INPUT, "%s: no spheres", path);
   if (rc) {

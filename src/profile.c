@@ -6,6 +6,7 @@
  * aborts by default): validated knots and points inside their range. */
 #include "profile.h"
 
+#include "csv.h"
 #include "error.h"
 
 #include <errno.h>
@@ -25,26 +26,6 @@ struct profile_s {
 
 /* ---- loading -------------------------------------------------------------- */
 
-static int is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
-
-/* `h , u` with optional blanks and nothing else. */
-static int parse_row(const char *s, double *h, double *u) {
-  char *end = NULL;
-  *h = strtod(s, &end);
-  if (end == s)
-    return 0;
-  for (s = end; *s == ' ' || *s == '\t'; s++)
-    ;
-  if (*s++ != ',')
-    return 0;
-  *u = strtod(s, &end);
-  if (end == s)
-    return 0;
-  for (s = end; *s == ' ' || *s == '\t'; s++)
-    ;
-  return *s == '\0';
-}
-
 static int grow(profile_t *p, int *cap) {
   int c = *cap ? 2 * *cap : 64;
   double *h = realloc(p->h_mm, (size_t)c * sizeof *h);
@@ -59,76 +40,53 @@ static int grow(profile_t *p, int *cap) {
   return 1;
 }
 
-/* Reads the rows of f into p; the caller owns f and frees p on failure. */
-static int read_rows(FILE *f, const char *path, profile_t *p) {
-  char *line = NULL;
-  size_t size = 0;
-  ssize_t len;
-  int lineno = 0, cap = 0, rc = SALTO_OK;
-  errno = 0;
-  while (rc == SALTO_OK && (len = getline(&line, &size, f)) >= 0) {
-    lineno++;
-    char *s = line;
-    if ((size_t)len != strlen(line)) {
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: the line holds a NUL byte", path, lineno);
+/* Reads the rows of in into p; the caller frees p on failure. */
+static int read_rows(csv_t *in, profile_t *p) {
+  int cap = 0, n = 0;
+  char **f;
+  for (;;) {
+    CHECK(csv_next(in, &f, &n));
+    if (n == 0)
       break;
-    }
-    /* A byte-order mark would otherwise make a header of a first data row. */
-    if (lineno == 1 && strncmp(s, "\xEF\xBB\xBF", 3) == 0)
-      s += 3;
-    while (is_blank(*s))
-      s++;
-    char *e = s + strlen(s);
-    while (e > s && is_blank(e[-1]))
-      *--e = '\0';
-    if (*s == '\0' || *s == '#')
-      continue;
-    double h, u;
-    if (!parse_row(s, &h, &u)) {
-      if (lineno == 1)
-        continue; /* the header */
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: '%s': expected two numbers h_mm,u_m_per_s", path,
-                   lineno, s);
-    } else if (!isfinite(h) || !isfinite(u)) {
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: '%s': h and u must be finite", path, lineno, s);
-    } else if (p->n > 0 && !(h > p->h_mm[p->n - 1])) {
-      rc = err_set(SALTO_ERR_INPUT,
-                   "%s:%d: height %.15g mm is not above the previous row's %.15g mm", path,
-                   lineno, h, p->h_mm[p->n - 1]);
-    } else if (p->n == cap && !grow(p, &cap)) {
-      rc = err_set(SALTO_ERR_SYSTEM, "%s: out of memory", path);
-    } else {
-      p->h_mm[p->n] = h;
-      p->u[p->n] = u;
-      p->n++;
-    }
+    double v[2];
+    const int got = n == 2 ? csv_numbers(f, 2, v) : 0;
+    if (got == 0 && csv_on_first_line(in))
+      continue; /* the header */
+    if (got == 0)
+      return csv_error(in, "expected two numbers h_mm,u_m_per_s");
+    if (got < 0)
+      return csv_error(in, "h and u must be finite");
+    if (p->n > 0 && !(v[0] > p->h_mm[p->n - 1]))
+      return err_set(SALTO_ERR_INPUT, "%s:%d: height %.15g mm is not above the previous row's "
+                     "%.15g mm", csv_path(in), csv_lineno(in), v[0], p->h_mm[p->n - 1]);
+    if (p->n == cap && !grow(p, &cap))
+      return err_set(SALTO_ERR_SYSTEM, "%s: out of memory", csv_path(in));
+    p->h_mm[p->n] = v[0];
+    p->u[p->n] = v[1];
+    p->n++;
   }
-  if (rc == SALTO_OK && ferror(f))
-    rc = err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno ? errno : EIO));
-  free(line);
-  if (rc == SALTO_OK && p->n < 2)
-    rc = err_set(SALTO_ERR_INPUT, "%s: %d data row%s, a profile needs at least 2", path, p->n,
-                 p->n == 1 ? "" : "s");
-  return rc;
+  if (p->n < 2)
+    return err_set(SALTO_ERR_INPUT, "%s: %d data row%s, a profile needs at least 2", csv_path(in),
+                   p->n, p->n == 1 ? "" : "s");
+  return SALTO_OK;
 }
 
 int profile_load(const char *path, profile_t **out) {
   *out = NULL;
-  FILE *f = fopen(path, "r");
-  if (!f)
-    return err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno));
+  csv_t *in = NULL;
+  CHECK(csv_open(path, &in));
   profile_t *p = calloc(1, sizeof *p);
   size_t plen = strlen(path) + 1;
   if (p)
     p->path = malloc(plen);
   if (!p || !p->path) {
-    fclose(f);
+    csv_close(&in);
     profile_free(&p);
     return err_set(SALTO_ERR_SYSTEM, "%s: out of memory", path);
   }
   memcpy(p->path, path, plen);
-  int rc = read_rows(f, path, p);
-  fclose(f);
+  int rc = read_rows(in, p);
+  csv_close(&in);
   if (rc == SALTO_OK) {
     p->interp = gsl_interp_alloc(p->n >= 3 ? gsl_interp_steffen : gsl_interp_linear, (size_t)p->n);
     if (!p->interp)

@@ -4,12 +4,12 @@
  *
  * Positions are in the box's frame: (0, 0, 0) is its lower corner, z points
  * up, the pipe's invert is at z = (cells_z - diameter) / 2 cells. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "csv.h"
 #include "error.h"
 #include "sim.h"
 
@@ -24,11 +24,16 @@ static const double MIN_RADIUS = 2.0;
 static const double SN_RE_MAX = 1000.0, CD_NEWTON = 0.44;
 enum { TERMINAL_BISECTIONS = 200 };
 
-static int add_grain(sim_options_t *o, const coupling_grain_t *g) {
+/* line: of the grains file the grain comes from; 0 for the scene's grain. */
+static int add_grain(sim_options_t *o, const coupling_grain_t *g, int line) {
   coupling_grain_t *p = realloc(o->grains, ((size_t)o->ngrains + 1) * sizeof *p);
-  if (!p)
+  if (p)
+    o->grains = p;
+  int *l = p ? realloc(o->grain_lines, ((size_t)o->ngrains + 1) * sizeof *l) : NULL;
+  if (!l)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the grains");
-  o->grains = p;
+  o->grain_lines = l;
+  o->grain_lines[o->ngrains] = line;
   o->grains[o->ngrains++] = *g;
   return SALTO_OK;
 }
@@ -57,55 +62,45 @@ static int read_scene_grain(const scene_t *s, sim_options_t *o) {
     v[a] = scene_real(s, vel[a]);
   }
   const coupling_grain_t g = grain_at(o, s, 1, x, v, scene_real(s, "grains.release_time"));
-  return add_grain(o, &g);
+  return add_grain(o, &g, 0);
 }
 
-/* Rows x_mm,y_mm,z_mm[,u,v,w (m/s)[,release (s)]]; a header line and # comments. */
+/* Rows x_mm,y_mm,z_mm[,u,v,w (m/s)[,release (s)]]; a header line and # comments (csv.h). */
 static int read_grain_file(const scene_t *s, sim_options_t *o, const char *path) {
-  FILE *in = fopen(path, "r");
-  if (!in)
-    return scene_error(s, "grains.file", "cannot read %s: %s", path, strerror(errno));
-  char line[512];
-  int lineno = 0, rc = SALTO_OK;
-  while (!rc && fgets(line, sizeof line, in)) {
-    ++lineno;
-    line[strcspn(line, "\r\n")] = '\0';
-    const char *t = line + strspn(line, " \t");
-    if (*t == '\0' || *t == '#')
-      continue;
+  csv_t *in = NULL;
+  if (csv_open(path, &in))
+    return scene_error(s, "grains.file", "%s", err_message());
+  int n = 0, rc = SALTO_OK;
+  char **f;
+  while (!(rc = csv_next(in, &f, &n)) && n > 0) {
     double v[7] = {0};
-    int got = 0, used = 0;
-    for (const char *p = t; got < 7; ++got) { /* up to 7 comma-separated numbers, nothing else */
-      int n = 0;
-      if (sscanf(p, got ? " , %lf%n" : " %lf%n", &v[got], &n) != 1)
-        break;
-      p += n;
-      used = (int)(p - t);
-    }
-    int finite = t[used + (int)strspn(t + used, " \t")] == '\0';
-    for (int a = 0; a < 7; ++a)
-      finite = finite && isfinite(v[a]);
-    if ((got == 3 || got == 6 || got == 7) && finite && v[6] >= 0) {
+    const int got = n == 3 || n == 6 || n == 7 ? csv_numbers(f, n, v) : 0;
+    if (got == 0 && csv_on_first_line(in))
+      continue; /* the header */
+    if (got == 0 || (got > 0 && !(v[6] >= 0)))
+      rc = csv_error(in, "expected x_mm,y_mm,z_mm[,u_m/s,v_m/s,w_m/s[,release_s >= 0]]");
+    else if (got < 0)
+      rc = csv_error(in, "a value is not finite");
+    else {
       const double x[3] = {1e-3 * v[0], 1e-3 * v[1], 1e-3 * v[2]};
       const coupling_grain_t g = grain_at(o, s, o->ngrains + 1, x, &v[3], v[6]);
-      rc = add_grain(o, &g);
-    } else if (!(lineno == 1 && o->ngrains == 0))
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: '%s': expected x_mm,y_mm,z_mm[,u_m/s,v_m/s,w_m/s"
-                   "[,release_s >= 0]]", path, lineno, t);
+      rc = add_grain(o, &g, csv_lineno(in));
+    }
+    if (rc)
+      break;
   }
-  fclose(in);
+  csv_close(&in);
   if (!rc && o->ngrains == 0)
     rc = err_set(SALTO_ERR_INPUT, "%s: no grains", path);
   return rc;
 }
 
-/* Where a grain's problem is reported: the scene's keys, or its file line. */
-static int grain_error(const scene_t *s, const char *key, const coupling_grain_t *g,
+/* Where grain k's problem is reported: the scene's key, or its file's line. */
+static int grain_error(const scene_t *s, const sim_options_t *o, const char *key, int k,
                        const char *what) {
-  const char *file = scene_string(s, "grains.file");
-  if (strcmp(file, "none") != 0)
-    return err_set(SALTO_ERR_INPUT, "%s: grain %ld (its row among the grains): %s", file, g->g.id,
-                   what);
+  if (o->grain_lines[k] > 0)
+    return err_set(SALTO_ERR_INPUT, "%s:%d: grain %ld: %s", scene_string(s, "grains.file"),
+                   o->grain_lines[k], o->grains[k].g.id, what);
   return scene_error(s, key, "the grain %s", what);
 }
 
@@ -131,7 +126,7 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
     if (!o->periodic[a] && (x - r < 0 || x + r > o->n[a])) {
       snprintf(what, sizeof what, "at %s = %.4g mm reaches out of the box [0, %.4g] mm", key[a] + 7,
                x * dx * 1e3, o->n[a] * dx * 1e3);
-      return grain_error(s, key[a], g, what);
+      return grain_error(s, o, key[a], k, what);
     }
   }
   if (o->pipe_diameter > 0) {
@@ -140,7 +135,7 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
     if (off + r + o->contact_gap > R) {
       snprintf(what, sizeof what, "reaches %.4g mm from the pipe's axis, beyond its %.4g mm "
                "radius", (off + r) * dx * 1e3, R * dx * 1e3);
-      return grain_error(s, fabs(ry) > fabs(rz) ? "grains.y" : "grains.z", g, what);
+      return grain_error(s, o, fabs(ry) > fabs(rz) ? "grains.y" : "grains.z", k, what);
     }
   }
   for (int b = 0; b < o->nspheres; ++b) {
@@ -148,14 +143,14 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
     if (dist(g->g.x, sp->c, o) < r + sp->r + o->contact_gap) {
       snprintf(what, sizeof what, "overlaps the bed sphere %d at (%.4g, %.4g, %.4g) mm", b + 1,
                sp->c[0] * dx * 1e3, sp->c[1] * dx * 1e3, sp->c[2] * dx * 1e3);
-      return grain_error(s, "grains.z", g, what);
+      return grain_error(s, o, "grains.z", k, what);
     }
   }
   for (int j = 0; j < k; ++j) {
     const coupling_grain_t *h = &o->grains[j];
     if (dist(g->g.x, h->g.x, o) < r + h->g.radius + o->contact_gap) {
       snprintf(what, sizeof what, "overlaps grain %ld", h->g.id);
-      return grain_error(s, "grains.x", g, what);
+      return grain_error(s, o, "grains.x", k, what);
     }
   }
   return SALTO_OK;

@@ -13,12 +13,13 @@
  * orders of magnitude from one to the next, so a line between them would
  * not be safe) and held constant beyond them; its limit is the lowest of the
  * cases that hold for it. */
-#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
+#include "csv.h"
 #include "error.h"
 #include "sim.h"
 
@@ -34,63 +35,54 @@ typedef struct {
   double c, mach, reynolds;
 } map_row_t;
 
-/* The case named by the CSV's eighth column, from the text after the fifth
- * (",steps,cells,case"); a map without it is Taylor-Green. */
-static int parse_case(const char *rest, map_case_t *kind) {
-  int commas = 0;
-  while (*rest && commas < 3)
-    if (*rest++ == ',')
-      ++commas;
-  char name[32] = "";
-  if (commas == 3 && sscanf(rest, "%31[^,\r\n]", name) != 1)
-    name[0] = '\0';
-  if (!name[0]) {
-    *kind = CASE_TAYLOR_GREEN;
+/* The case named by the CSV's eighth field; a map without it is Taylor-Green. */
+static int parse_case(char **f, int n, map_case_t *kind) {
+  *kind = CASE_TAYLOR_GREEN;
+  if (n < 8 || f[7][0] == '\0')
     return 1;
-  }
   for (int k = 0; k < NCASES; ++k)
-    if (strcmp(name, case_names[k]) == 0) {
+    if (strcmp(f[7], case_names[k]) == 0) {
       *kind = (map_case_t)k;
       return 1;
     }
   return 0;
 }
 
-/* The rows of operator op; *n of them. Messages name the file and line. A
- * missing map is an error where the scene names it; the default one may be
- * missing (salto run from another folder): *missing is set. */
+/* The rows of operator op; *n of them. Messages name the file and line (csv.h;
+ * line 1 is the header). A row without a finite limit is not a measurement
+ * and is left out. A missing map is an error where the scene names it; the
+ * default one may be missing (salto run from another folder): *missing is set. */
 static int read_map(const scene_t *s, const char *path, const char *op, map_row_t *rows, int *n,
                     int *missing) {
   *n = 0;
-  FILE *in = fopen(path, "r");
-  *missing = !in && scene_is_default(s, "flow.stability_map");
+  *missing = access(path, F_OK) != 0 && scene_is_default(s, "flow.stability_map");
   if (*missing)
     return SALTO_OK;
-  if (!in)
-    return scene_error(s, "flow.stability_map", "cannot read %s: %s (none skips the check)", path,
-                       strerror(errno));
-  char line[512];
-  int lineno = 0, rc = SALTO_OK;
-  while (!rc && fgets(line, sizeof line, in)) {
-    ++lineno;
-    if (lineno == 1 || line[0] == '#' || line[0] == '\n')
+  csv_t *in = NULL;
+  if (csv_open(path, &in))
+    return scene_error(s, "flow.stability_map", "%s (none skips the check)", err_message());
+  int nf = 0, rc = SALTO_OK;
+  char **f;
+  while (!(rc = csv_next(in, &f, &nf)) && nf > 0) {
+    if (csv_on_first_line(in))
       continue;
-    char name[64];
-    double c, mach, tau, re;
-    int used = 0;
+    double v[4]; /* smagorinsky, mach, tau_min, grid_reynolds_max */
     map_case_t kind = CASE_TAYLOR_GREEN;
-    if (sscanf(line, "%63[^,],%lf,%lf,%lf,%lf%n", name, &c, &mach, &tau, &re, &used) != 5)
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: expected operator,smagorinsky,mach,tau_min,"
-                   "grid_reynolds_max,...", path, lineno);
-    else if (!parse_case(line + used, &kind))
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: the case (column 8) is not taylor_green or pipe",
-                   path, lineno);
-    else if (strcmp(name, op) == 0 && isfinite(re) && *n == MAP_MAX_ROWS)
-      rc = err_set(SALTO_ERR_INPUT, "%s:%d: more than %d rows for %s", path, lineno, MAP_MAX_ROWS, op);
-    else if (strcmp(name, op) == 0 && isfinite(re))
-      rows[(*n)++] = (map_row_t){.kind = kind, .c = c, .mach = mach, .reynolds = re};
+    if (nf < 5 || !csv_numbers(f + 1, 4, v) || csv_numbers(f + 1, 3, v) < 0)
+      rc = csv_error(in, "expected operator,smagorinsky,mach,tau_min,grid_reynolds_max,... "
+                     "(finite numbers)");
+    else if (!parse_case(f, nf, &kind))
+      rc = csv_error(in, "the case (column 8) is not taylor_green or pipe");
+    else if (strcmp(f[0], op) != 0 || !isfinite(v[3]))
+      continue;
+    else if (*n == MAP_MAX_ROWS)
+      rc = csv_error(in, "more than %d rows for %s", MAP_MAX_ROWS, op);
+    else
+      rows[(*n)++] = (map_row_t){.kind = kind, .c = v[0], .mach = v[1], .reynolds = v[3]};
+    if (rc)
+      break;
   }
-  fclose(in);
+  csv_close(&in);
   return rc;
 }
 

@@ -290,7 +290,8 @@ static int read_bed_file(const scene_t *s, sim_options_t *o, const char *path) {
   const double dx = o->units.dx;
   if (scene_int(s, "bed.layers") > 0)
     return scene_error(s, "bed.file", "give either bed.layers (a packing) or bed.file, not both");
-  CHECK(geometry_read_spheres(path, dx, &o->spheres, &o->nspheres));
+  const geometry_box_t box = box_of(o);
+  CHECK(geometry_read_spheres(path, dx, &box, &o->spheres, &o->nspheres));
   const double invert = o->pipe_diameter > 0 ? 0.5 * (o->n[2] - o->pipe_diameter) : 0.0;
   for (int k = 0; k < o->nspheres; ++k)
     o->bed_top = fmax(o->bed_top, o->spheres[k].c[2] + o->spheres[k].r - invert);
@@ -618,7 +619,9 @@ int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
 
 void sim_options_free(sim_options_t *o) {
   free(o->grains);
+  free(o->grain_lines);
   o->grains = NULL;
+  o->grain_lines = NULL;
   o->ngrains = 0;
   free(o->spheres);
   free(o->inlet_u);

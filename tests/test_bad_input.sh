@@ -71,7 +71,7 @@ expect snapshot_box_empty "command line: output\.snapshot_box_z_max: the box \[2
 
 # Outside the measured stability map: BGK at tau - 1/2 = 3e-4, grid Reynolds number 1000.
 expect stability_refused "$S/stability_refused\.ini:7: time\.dt: the grid Reynolds number U dx / nu = 1000 \(tau - 1/2 = 0\.0003, Mach 0\.173\) is above [0-9.]+, the largest measured stable for bgk with Smagorinsky C = 0 \(input/stability_map\.csv: Taylor-Green at Re 1600\); raise tau .*flow\.force_unstable = true" "$(good "$WORK/stability_refused-out")" "fluid.viscosity=1e-9 m2/s"
-expect stability_map_missing "command line: flow\.stability_map: cannot read $B/absent_map\.csv: No such file or directory \(none skips the check\)" "$(good "$WORK/stability_map_missing-out")" flow.stability_map=$B/absent_map.csv
+expect stability_map_missing "command line: flow\.stability_map: $B/absent_map\.csv: cannot read: No such file or directory \(none skips the check\)" "$(good "$WORK/stability_map_missing-out")" flow.stability_map=$B/absent_map.csv
 # A map's pipe rows hold only for scenes with a pipe, and then where they are the lower limit.
 printf '%s\n' "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" \
   "bgk,0,0.1,0.5,1e9,100,32,taylor_green" "bgk,0,0.1,0.5,0.01,100,601526,pipe" >"$WORK/map_pipe.csv"
@@ -83,7 +83,7 @@ else
 fi
 printf '%s\n' "operator,smagorinsky,mach,tau_min,grid_reynolds_max,steps,cells,case" \
   "bgk,0,0.1,0.5,90,100,32,channel" >"$WORK/map_case.csv"
-expect stability_map_case "$WORK/map_case\.csv:2: the case \(column 8\) is not taylor_green or pipe" "$(good "$WORK/stability_map_case-out")" flow.stability_map=$WORK/map_case.csv
+expect stability_map_case "$WORK/map_case\.csv:2: 'bgk,0,0\.1,0\.5,90,100,32,channel': the case \(column 8\) is not taylor_green or pipe" "$(good "$WORK/stability_map_case-out")" flow.stability_map=$WORK/map_case.csv
 
 # A file that cannot be read.
 $SALTO_MPIRUN --quiet -np 2 "$SALTO" "$WORK/absent.ini" >/dev/null 2>"$WORK/absent.stderr"
@@ -158,7 +158,7 @@ expect grain_out_of_box "command line: grains\.x: the grain at x = 2 mm reaches 
 expect grain_too_dense "$S/grain_too_dense\.ini:10: time\.dt: the grains \(8 mm, 1e\+06 kg/m3, in 1e-06 m2/s\) settle at 15\.4 m/s, the terminal velocity of the standard drag curve at Re 1\.23e\+05: Mach [0-9.]+ at this time step, above flow\.max_mach = 0\.3; lower time\.dt below [0-9.e-]+ s, or give grains\.settling_velocity where they settle slower \(in a narrow box, among other grains\)" "$(conduit "$WORK/grain_too_dense-out")" "${G[@]}" "grains.x=24 mm" "grains.z=25 mm" "grains.density=1e6 kg/m3"
 expect grain_settling_given "command line: grains\.settling_velocity: 100 m/s is Mach [0-9.]+ at this time step, above flow\.max_mach = 0\.3: lower time\.dt below [0-9.e-]+ s" "$(conduit "$WORK/grain_settling_given-out")" "${G[@]}" "grains.x=24 mm" "grains.z=25 mm" "grains.settling_velocity=100"
 expect grain_roughness "command line: grains\.roughness: 5 mm is not below the lubrication's range, grains\.lubrication_range = 2 mm" "$(conduit "$WORK/grain_roughness-out")" "${G[@]}" "grains.x=24 mm" "grains.z=25 mm" grains.lubrication=nguyen_ladd "grains.roughness=5 mm"
-expect grains_overlapping "$B/grains_overlap\.csv: grain 2 \(its row among the grains\): overlaps grain 1" "$(conduit "$WORK/grains_overlapping-out")" grains.source=file "grains.diameter=8 mm" grains.file=$B/grains_overlap.csv
+expect grains_overlapping "$B/grains_overlap\.csv:3: grain 2: overlaps grain 1" "$(conduit "$WORK/grains_overlapping-out")" grains.source=file "grains.diameter=8 mm" grains.file=$B/grains_overlap.csv
 expect grains_file_malformed "$B/grains_malformed\.csv:3: '30,20;25': expected x_mm,y_mm,z_mm\[,u_m/s,v_m/s,w_m/s\[,release_s >= 0\]\]" "$(conduit "$WORK/grains_file_malformed-out")" grains.source=file "grains.diameter=8 mm" grains.file=$B/grains_malformed.csv
 expect grains_file_missing "command line: grains\.source: file needs grains\.file" "$(conduit "$WORK/grains_file_missing-out")" grains.source=file "grains.diameter=8 mm"
 finish
