@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "error.h"
 #include "field.h"
@@ -34,7 +35,11 @@ static int read_scene_text(const char *path, char **text, long *len) {
   int rc = SALTO_OK;
   *text = NULL;
   *len = 0;
-  if (rank == 0) {
+  struct stat st;
+  if (rank == 0 && stat(path, &st) == 0 && !S_ISREG(st.st_mode)) /* a folder reads as ENOMEM */
+    rc = err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path,
+                 S_ISDIR(st.st_mode) ? strerror(EISDIR) : "not a regular file (a FIFO, device or socket)");
+  else if (rank == 0) {
     FILE *in = fopen(path, "rb");
     if (!in)
       rc = err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno));

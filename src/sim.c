@@ -399,14 +399,14 @@ static int write_checkpoint(sim_t *s) {
     boundary_outlet_state(lbm_boundary(s->lb), lbm_field(s->lb), outlet, 0);
     MPI_Allreduce(MPI_IN_PLACE, outlet, 5 * s->o->n[1] * s->o->n[2], MPI_DOUBLE, MPI_SUM, s->comm);
   }
-  char path[4200];
+  char path[4200], record[4200];
   snprintf(path, sizeof path, "%s/checkpoint.h5", s->o->output_dir);
   int rc = io_checkpoint_write(path, s->lb, &c, s->bed_momentum, outlet);
   free(outlet);
   free(c.grains);
   if (!rc && s->trajectory) { /* the record up to the checkpoint, for a run that dies now */
-    snprintf(path, sizeof path, "%s/trajectories.h5", s->o->output_dir);
-    rc = trajectory_write(s->trajectory, path, s->o->fingerprint);
+    snprintf(record, sizeof record, "%s/trajectories.h5", s->o->output_dir);
+    rc = trajectory_write(s->trajectory, record, s->o->fingerprint);
   }
   rc = err_agree(s->comm, rc);
   if (!rc && s->rank == 0)

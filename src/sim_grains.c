@@ -156,6 +156,34 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
   return SALTO_OK;
 }
 
+/* A release speed the lattice can carry (below flow.max_mach, as the inlet's
+ * and the settling speed), and a release within the run. */
+static int check_motion(const scene_t *s, const sim_options_t *o, int k) {
+  static const char *vel[3] = {"grains.velocity_x", "grains.velocity_y", "grains.velocity_z"};
+  const coupling_grain_t *g = &o->grains[k];
+  const units_t *u = &o->units;
+  char what[512];
+  double speed = 0.0;
+  int fastest = 0;
+  for (int a = 0; a < 3; ++a) {
+    speed += g->g.v[a] * g->g.v[a];
+    if (fabs(g->g.v[a]) > fabs(g->g.v[fastest]))
+      fastest = a;
+  }
+  const double mach = sqrt(speed / LB_CS2), limit = scene_real(s, "flow.max_mach");
+  if (mach > limit) {
+    snprintf(what, sizeof what, "moves at %.3g m/s at its release, Mach %.3g at this time step, "
+             "above flow.max_mach = %g", units_velocity_to_physical(u, sqrt(speed)), mach, limit);
+    return grain_error(s, o, vel[fastest], k, what);
+  }
+  if (g->release_step > o->steps) {
+    snprintf(what, sizeof what, "is released at %.6g s, after the run's end at %.6g s "
+             "(time.duration)", g->release_step * u->dt, o->steps * u->dt);
+    return grain_error(s, o, "grains.release_time", k, what);
+  }
+  return SALTO_OK;
+}
+
 /* Cd Re^2 of the standard drag curve: it grows with Re (the drag with the speed). */
 static double drag_re2(double re) {
   return re < SN_RE_MAX ? 24.0 * re * (1.0 + 0.15 * pow(re, 0.687)) : CD_NEWTON * re * re;
@@ -276,8 +304,10 @@ int sim_read_grains(const scene_t *s, sim_options_t *o) {
     return scene_error(s, "grains.source", "file needs grains.file");
   CHECK(source == 1 ? read_scene_grain(s, o) : read_grain_file(s, o, file));
   o->contact_gap = scene_real(s, "grains.contact_gap") / o->units.dx;
-  for (int k = 0; k < o->ngrains; ++k)
+  for (int k = 0; k < o->ngrains; ++k) {
     CHECK(check_place(s, o, k));
+    CHECK(check_motion(s, o, k));
+  }
   coupling_from_scene(s, o);
   return contacts_from_scene(s, o);
 }

@@ -184,7 +184,13 @@ static int read_units(const scene_t *s, sim_options_t *o) {
 }
 
 static int read_steps(const scene_t *s, sim_options_t *o) {
-  const double steps = ceil(scene_real(s, "time.duration") / o->units.dt - 1e-9);
+  const double duration = scene_real(s, "time.duration");
+  const double steps = ceil(duration / o->units.dt - 1e-9);
+  /* Rounded up, a duration below one step would run a whole step pair: twice
+   * or more the time asked for, which is a slip of units rather than a wish. */
+  if (duration / o->units.dt < 1.0 - 1e-9)
+    return scene_error(s, "time.duration", "%g s is shorter than one time step (time.dt = %g s)",
+                       duration, o->units.dt);
   if (steps > 1e15)
     return scene_error(s, "time.duration", "gives %.3g steps, too many to count", steps);
   o->steps = even_up((long)steps);
