@@ -81,10 +81,18 @@ int io_snapshot_read_info(const char *path, io_snapshot_info_t *info);
 /* Bytes of field data a snapshot of info holds. */
 double io_snapshot_bytes(const io_snapshot_info_t *info);
 
+/* A checksum of n bytes, continued from h (IO_HASH_SEED to begin): FNV-1a
+ * over 64-bit words, mixed down. Any one changed word changes it. */
+#define IO_HASH_SEED UINT64_C(0xcbf29ce484222325)
+uint64_t io_hash(uint64_t h, const void *data, size_t n);
+
+/* Not collective: io_hash of the content of the file at path. */
+int io_file_hash(const char *path, uint64_t *sum);
+
 /* Checkpoints: everything a run needs to continue bitwise as if it had never
  * stopped, in the global layout (so it may go on with another number of
  * ranks), written under a temporary name and renamed when complete. */
-enum { IO_CHECKPOINT_FORMAT = 2 };
+enum { IO_CHECKPOINT_FORMAT = 3 };
 
 typedef struct {
   long step;
@@ -105,9 +113,17 @@ typedef struct {
 int io_checkpoint_write(const char *path, const lbm_t *lb, const io_checkpoint_t *c,
                         const double *bed, const double *outlet);
 
-/* Collective. Refuses with SALTO_ERR_INPUT, naming what, a file that is not a
- * complete checkpoint, of another format or precision, or whose fingerprint
- * differs from c->fingerprint (naming the first line that differs). Fills
+/* Every dataset carries a `checksum` attribute (io_hash of its values; the
+ * populations' is the io_hash of the per-plane sums, so that it does not
+ * depend on the ranks), and the root one of the scalar attributes.
+ *
+ * Collective. Refuses with SALTO_ERR_INPUT and one message naming the file
+ * and the dataset or attribute: a path that is not a regular file, a file
+ * that is not a complete checkpoint, of another format or precision, whose
+ * fingerprint differs from c->fingerprint (naming the first line that
+ * differs), a dataset missing, of another type or shape than the scene's,
+ * whose checksum does not match, or a value no run leaves (a step that is
+ * odd or negative, a total that is not finite). HDF5 prints nothing. Fills
  * the populations of lb, c's other fields, bed and outlet (if not NULL). */
 int io_checkpoint_read(const char *path, lbm_t *lb, io_checkpoint_t *c, double *bed,
                        double *outlet);

@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <hdf5.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -480,9 +481,86 @@ int io_snapshot_read_info(const char *path, io_snapshot_info_t *info) {
 #define H5_REAL H5T_NATIVE_DOUBLE
 #endif
 
-/* The populations of this slab's interior, one dataset [19][X][Y][Z], read or
- * written straight from the ghosted field through a memory hyperslab. */
-static int populations_io(hid_t file, const lbm_t *lb, int write) {
+/* FNV-1a over 64-bit words (the tail byte by byte), each step followed by
+ * h ^= h >> 32: a multiplication only carries a difference upwards, so that
+ * without it two flipped sign bits would cancel. Each step is a bijection of
+ * the state, so any one changed word changes the sum.
+ * tests/damage_checkpoint.py computes the same in Python. */
+static const uint64_t HASH_PRIME = 0x100000001b3u;
+
+static uint64_t hash_step(uint64_t h, uint64_t w) {
+  h = (h ^ w) * HASH_PRIME;
+  return h ^ (h >> 32);
+}
+
+uint64_t io_hash(uint64_t h, const void *data, size_t n) {
+  const unsigned char *p = data;
+  for (; n >= 8; n -= 8, p += 8) {
+    uint64_t w;
+    memcpy(&w, p, 8);
+    h = hash_step(h, w);
+  }
+  for (; n > 0; --n, ++p)
+    h = hash_step(h, *p);
+  return h;
+}
+
+int io_file_hash(const char *path, uint64_t *sum) {
+  FILE *in = fopen(path, "rb");
+  if (!in)
+    return err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno));
+  unsigned char buf[1 << 16];
+  size_t n;
+  *sum = IO_HASH_SEED;
+  /* Whole words per block, so that the sum does not depend on the blocks. */
+  while ((n = fread(buf, 1, sizeof buf, in)) > 0)
+    *sum = io_hash(*sum, buf, n);
+  const int bad = ferror(in);
+  fclose(in);
+  return bad ? err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(EIO)) : SALTO_OK;
+}
+
+/* Collective: the checksum of the populations of the whole domain, the same
+ * on any number of ranks: each plane's sum (populations, then y, then z, as
+ * the dataset orders them) on the rank that holds it, then the planes' sums
+ * in order of x. */
+static int populations_checksum(const lbm_t *lb, uint64_t *sum) {
+  const decomp_t *d = lbm_decomp(lb);
+  const field_t *fd = lbm_field((lbm_t *)lb);
+  uint64_t *plane = calloc((size_t)d->n[0], sizeof *plane);
+  CHECK(err_agree(d->comm, plane ? SALTO_OK
+                                 : err_set(SALTO_ERR_SYSTEM, "out of memory for the checksum")));
+  for (int x = 0; x < fd->nx; ++x) {
+    uint64_t h = IO_HASH_SEED;
+    for (int i = 0; i < LB_Q; ++i)
+      for (int y = 0; y < fd->ny; ++y)
+        h = io_hash(h, fd->f + (size_t)i * fd->ncell + field_index(fd, x, y, 0),
+                       (size_t)fd->nz * sizeof *fd->f);
+    plane[d->x0 + x] = h;
+  }
+  /* One rank holds each plane and the others add 0: the sum is exact. */
+  MPI_Allreduce(MPI_IN_PLACE, plane, d->n[0], MPI_UINT64_T, MPI_SUM, d->comm);
+  *sum = io_hash(IO_HASH_SEED, plane, (size_t)d->n[0] * sizeof *plane);
+  free(plane);
+  return SALTO_OK;
+}
+
+/* The checksum of the scalar attributes the run continues with. */
+static uint64_t attributes_checksum(const io_checkpoint_t *c) {
+  const int64_t steps[2] = {c->step, c->bed_steps};
+  const double dev[2] = {c->density_deviation, c->late_deviation};
+  uint64_t h = io_hash(IO_HASH_SEED, steps, sizeof steps);
+  h = io_hash(h, dev, sizeof dev);
+  return io_hash(h, c->initial_hash, strlen(c->initial_hash));
+}
+
+static herr_t attr_checksum(hid_t loc, uint64_t sum) {
+  return attr_scalar(loc, "checksum", H5T_NATIVE_UINT64, &sum);
+}
+
+/* The populations of this slab's interior, one dataset [19][X][Y][Z], written
+ * straight from the ghosted field through a memory hyperslab. */
+static int write_populations(hid_t file, const lbm_t *lb, uint64_t checksum) {
   const decomp_t *d = lbm_decomp(lb);
   const field_t *fd = lbm_field((lbm_t *)lb);
   int rc = SALTO_OK;
@@ -494,22 +572,16 @@ static int populations_io(hid_t file, const lbm_t *lb, int write) {
   H5_CHECK(fspace = H5Screate_simple(4, dims, NULL));
   H5_CHECK(mspace = H5Screate_simple(3, mdims, NULL));
   H5_CHECK(H5Sselect_hyperslab(mspace, H5S_SELECT_SET, mstart, NULL, mcount, NULL));
-  if (write)
-    H5_CHECK(dset = H5Dcreate2(file, "populations", H5_REAL, fspace, H5P_DEFAULT, H5P_DEFAULT,
-                               H5P_DEFAULT));
-  else
-    H5_CHECK(dset = H5Dopen2(file, "populations", H5P_DEFAULT));
+  H5_CHECK(dset = H5Dcreate2(file, "populations", H5_REAL, fspace, H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT));
+  H5_CHECK(attr_checksum(dset, checksum));
   H5_CHECK(xfer = H5Pcreate(H5P_DATASET_XFER));
   H5_CHECK(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE));
   for (int i = 0; i < LB_Q; ++i) {
     hsize_t fstart[4] = {(hsize_t)i, (hsize_t)d->x0, 0, 0};
     hsize_t fcount[4] = {1, (hsize_t)fd->nx, (hsize_t)fd->ny, (hsize_t)fd->nz};
     H5_CHECK(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, fstart, NULL, fcount, NULL));
-    lb_real_t *fi = fd->f + (size_t)i * fd->ncell;
-    if (write)
-      H5_CHECK(H5Dwrite(dset, H5_REAL, mspace, fspace, xfer, fi));
-    else
-      H5_CHECK(H5Dread(dset, H5_REAL, mspace, fspace, xfer, fi));
+    H5_CHECK(H5Dwrite(dset, H5_REAL, mspace, fspace, xfer, fd->f + (size_t)i * fd->ncell));
   }
 done:
   if (xfer >= 0) H5Pclose(xfer);
@@ -519,74 +591,55 @@ done:
   return rc;
 }
 
-/* A small array that every rank holds whole: rank 0 writes it, all read it. */
-static int small_io(hid_t file, const char *name, double *v, hsize_t n, int write, int rank) {
+/* A small array that every rank holds whole: rank 0 writes it. */
+static int write_small(hid_t file, const char *name, const double *v, hsize_t n, int rank) {
   int rc = SALTO_OK;
   hsize_t dims[1] = {n};
   hid_t space = -1, dset = -1;
   H5_CHECK(space = H5Screate_simple(1, dims, NULL));
-  if (write) {
-    H5_CHECK(dset = H5Dcreate2(file, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT,
-                               H5P_DEFAULT));
-    if (rank != 0)
-      H5_CHECK(H5Sselect_none(space));
-    H5_CHECK(H5Dwrite(dset, H5T_NATIVE_DOUBLE, space, space, H5P_DEFAULT, v));
-  } else {
-    H5_CHECK(dset = H5Dopen2(file, name, H5P_DEFAULT));
-    H5_CHECK(H5Dread(dset, H5T_NATIVE_DOUBLE, space, space, H5P_DEFAULT, v));
-  }
+  H5_CHECK(dset = H5Dcreate2(file, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT));
+  H5_CHECK(attr_checksum(dset, io_hash(IO_HASH_SEED, v, n * sizeof *v)));
+  if (rank != 0)
+    H5_CHECK(H5Sselect_none(space));
+  H5_CHECK(H5Dwrite(dset, H5T_NATIVE_DOUBLE, space, space, H5P_DEFAULT, v));
 done:
   if (dset >= 0) H5Dclose(dset);
   if (space >= 0) H5Sclose(space);
   return rc;
 }
 
-/* Bytes that every rank holds whole: rank 0 writes them, all read them
- * (*v malloc'ed on reading; an absent dataset reads as none). */
-static int bytes_io(hid_t file, const char *name, unsigned char **v, size_t *len, int write,
-                    int rank) {
+/* Collective: bytes of which rank 0's are written (the others may hold fewer;
+ * every rank passes rank 0's length). */
+static int write_bytes(hid_t file, const char *name, const unsigned char *v, size_t len,
+                       const decomp_t *d) {
   int rc = SALTO_OK;
-  hsize_t dims[1] = {*len};
+  hsize_t dims[1] = {len};
   hid_t space = -1, dset = -1;
-  if (write) {
-    H5_CHECK(space = H5Screate_simple(1, dims, NULL));
-    H5_CHECK(dset = H5Dcreate2(file, name, H5T_NATIVE_UCHAR, space, H5P_DEFAULT, H5P_DEFAULT,
-                               H5P_DEFAULT));
-    if (rank != 0)
-      H5_CHECK(H5Sselect_none(space));
-    H5_CHECK(H5Dwrite(dset, H5T_NATIVE_UCHAR, space, space, H5P_DEFAULT, *v));
-  } else if (H5Lexists(file, name, H5P_DEFAULT) > 0) {
-    H5_CHECK(dset = H5Dopen2(file, name, H5P_DEFAULT));
-    H5_CHECK(space = H5Dget_space(dset));
-    H5_CHECK(H5Sget_simple_extent_dims(space, dims, NULL));
-    *len = dims[0];
-    if (!(*v = malloc(*len ? *len : 1))) {
-      rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the checkpoint");
-      goto done;
-    }
-    H5_CHECK(H5Dread(dset, H5T_NATIVE_UCHAR, space, space, H5P_DEFAULT, *v));
-  }
+  unsigned long long sum = d->rank == 0 ? io_hash(IO_HASH_SEED, v, len) : 0;
+  MPI_Bcast(&sum, 1, MPI_UNSIGNED_LONG_LONG, 0, d->comm);
+  H5_CHECK(space = H5Screate_simple(1, dims, NULL));
+  H5_CHECK(dset = H5Dcreate2(file, name, H5T_NATIVE_UCHAR, space, H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT));
+  H5_CHECK(attr_checksum(dset, sum));
+  if (d->rank != 0)
+    H5_CHECK(H5Sselect_none(space));
+  H5_CHECK(H5Dwrite(dset, H5T_NATIVE_UCHAR, space, space, H5P_DEFAULT, v));
 done:
   if (dset >= 0) H5Dclose(dset);
   if (space >= 0) H5Sclose(space);
   return rc;
 }
 
-/* The per-plane bed tally, gathered to every rank in global order. */
-static int bed_io(hid_t file, const decomp_t *d, double *bed, int write) {
+/* The per-plane bed tally, gathered in global order and written by rank 0. */
+static int write_bed(hid_t file, const decomp_t *d, const double *bed) {
   double *all = calloc(3 * (size_t)d->n[0], sizeof *all);
   if (!all)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the checkpoint");
-  int rc = SALTO_OK;
-  if (write) {
-    for (int k = 0; k < 3 * d->nx; ++k)
-      all[3 * d->x0 + k] = bed[k];
-    MPI_Allreduce(MPI_IN_PLACE, all, 3 * d->n[0], MPI_DOUBLE, MPI_SUM, d->comm);
-  }
-  rc = small_io(file, "bed_momentum", all, 3 * (hsize_t)d->n[0], write, d->rank);
-  if (!write && !rc)
-    for (int k = 0; k < 3 * d->nx; ++k)
-      bed[k] = all[3 * d->x0 + k];
+  for (int k = 0; k < 3 * d->nx; ++k)
+    all[3 * d->x0 + k] = bed[k];
+  MPI_Allreduce(MPI_IN_PLACE, all, 3 * d->n[0], MPI_DOUBLE, MPI_SUM, d->comm);
+  const int rc = write_small(file, "bed_momentum", all, 3 * (hsize_t)d->n[0], d->rank);
   free(all);
   return rc;
 }
@@ -596,18 +649,16 @@ static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_che
   const decomp_t *d = lbm_decomp(lb);
   int rc = SALTO_OK;
   hid_t file = -1;
+  uint64_t sum;
+  CHECK(populations_checksum(lb, &sum));
   H5_CHECK(file = create_collective(path, d->comm));
-  GO(populations_io(file, lb, 1));
-  GO(bed_io(file, d, (double *)bed, 1));
+  GO(write_populations(file, lb, sum));
+  GO(write_bed(file, d, bed));
   if (outlet)
-    GO(small_io(file, "outlet_previous", (double *)outlet, 5 * (hsize_t)d->n[1] * d->n[2], 1,
-                d->rank));
-  GO(small_io(file, "initial_totals", (double *)c->totals, 6, 1, d->rank));
-  if (c->grains) {
-    unsigned char *g = c->grains;
-    size_t len = c->grains_len;
-    GO(bytes_io(file, "grains", &g, &len, 1, d->rank));
-  }
+    GO(write_small(file, "outlet_previous", outlet, 5 * (hsize_t)d->n[1] * d->n[2], d->rank));
+  GO(write_small(file, "initial_totals", c->totals, 6, d->rank));
+  if (c->grains)
+    GO(write_bytes(file, "grains", c->grains, c->grains_len, d));
   H5_CHECK(attr_long(file, "format", IO_CHECKPOINT_FORMAT));
   H5_CHECK(attr_long(file, "step", c->step));
   H5_CHECK(attr_long(file, "bed_steps", c->bed_steps));
@@ -616,6 +667,7 @@ static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_che
   H5_CHECK(attr_string(file, "precision", LB_PRECISION));
   H5_CHECK(attr_string(file, "fingerprint", c->fingerprint));
   H5_CHECK(attr_string(file, "initial_hash", c->initial_hash));
+  H5_CHECK(attr_checksum(file, attributes_checksum(c)));
   H5_CHECK(attr_string(file, "git_revision", SALTO_GIT_REV));
   H5_CHECK(attr_long(file, "complete", 1));
 done:
@@ -635,6 +687,8 @@ int io_checkpoint_write(const char *path, const lbm_t *lb, const io_checkpoint_t
   return err_agree(d->comm, rc);
 }
 
+/* ---- reading a checkpoint: every check names the file and what failed ---- */
+
 /* The first line of a that b lacks, in `origin: line` form for a message. */
 static void first_difference(const char *a, const char *b, char *out, size_t len) {
   const char *p = a;
@@ -653,6 +707,17 @@ static void first_difference(const char *a, const char *b, char *out, size_t len
   snprintf(out, len, "a key the checkpoint lacks");
 }
 
+/* A checkpoint's fingerprint line that differs: an input file's content
+ * (sim_scene.c writes `key.content = sum path`) or a key. */
+static int other_scene(const char *path, const char *line) {
+  const char *tag = strstr(line, ".content = "), *file = tag ? strchr(tag + 11, ' ') : NULL;
+  if (file)
+    return err_set(SALTO_ERR_INPUT, "%s: %.*s: %s has changed since the checkpoint was made from "
+                   "it", path, (int)(tag - line), line, file + 1);
+  return err_set(SALTO_ERR_INPUT, "%s: the checkpoint is of another scene: it does not have '%s'",
+                 path, line);
+}
+
 static int check_checkpoint(const char *path, hid_t file, const io_checkpoint_t *c) {
   long format = 0, complete = 0;
   if (read_attr(file, "complete", H5T_NATIVE_LONG, &complete) < 0 || complete != 1)
@@ -668,49 +733,268 @@ static int check_checkpoint(const char *path, hid_t file, const io_checkpoint_t 
   else if (!fp || strcmp(fp, c->fingerprint) != 0) {
     char line[512];
     first_difference(c->fingerprint, fp ? fp : "", line, sizeof line);
-    rc = err_set(SALTO_ERR_INPUT, "%s: the checkpoint is of another scene: it does not have '%s'",
-                 path, line);
+    rc = other_scene(path, line);
   }
   free(prec);
   free(fp);
   return rc;
 }
 
-static int read_checkpoint_file(const char *path, lbm_t *lb, io_checkpoint_t *c, double *bed,
-                                double *outlet) {
-  const decomp_t *d = lbm_decomp(lb);
-  int rc = SALTO_OK;
-  hid_t fapl = -1, file = -1;
-  H5_CHECK(fapl = H5Pcreate(H5P_FILE_ACCESS));
-  H5_CHECK(H5Pset_fapl_mpio(fapl, d->comm, MPI_INFO_NULL));
-  H5E_BEGIN_TRY { file = H5Fopen(path, H5F_ACC_RDONLY, fapl); } H5E_END_TRY;
-  if (file < 0) {
-    rc = err_set(SALTO_ERR_INPUT, "%s: cannot open: missing, truncated or not HDF5", path);
-    goto done;
+static const char *class_name(H5T_class_t k) {
+  return k == H5T_FLOAT ? "float" : k == H5T_INTEGER ? "integer" : "non-numeric";
+}
+
+/* That dataset name of file holds values of class k and size bytes each, in
+ * rank dims (a dims[0] of 0 takes any length, stored there). */
+static int check_shape(const char *path, hid_t dset, const char *name, H5T_class_t k,
+                       size_t size, int rank, hsize_t *dims) {
+  const hid_t type = H5Dget_type(dset), space = H5Dget_space(dset);
+  const H5T_class_t kind = type >= 0 ? H5Tget_class(type) : H5T_NO_CLASS;
+  const size_t bytes = type >= 0 ? H5Tget_size(type) : 0;
+  const int got = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
+  hsize_t have[4] = {0};
+  if (got >= 1 && got <= 4)
+    H5Sget_simple_extent_dims(space, have, NULL);
+  if (type >= 0) H5Tclose(type);
+  if (space >= 0) H5Sclose(space);
+  if (kind != k || bytes != size)
+    return err_set(SALTO_ERR_INPUT, "%s: dataset %s: %zu-byte %s, expected %zu-byte %s", path,
+                   name, bytes, class_name(kind), size, class_name(k));
+  int same = got == rank;
+  for (int a = 0; a < rank && same; ++a)
+    same = have[a] == dims[a] || (a == 0 && dims[0] == 0);
+  if (!same) {
+    char h[96] = "", w[96] = "";
+    for (int a = 0; a < got && a < 4; ++a)
+      snprintf(h + strlen(h), sizeof h - strlen(h), "%s%llu", a ? " x " : "",
+               (unsigned long long)have[a]);
+    for (int a = 0; a < rank; ++a)
+      snprintf(w + strlen(w), sizeof w - strlen(w), "%s%llu", a ? " x " : "",
+               (unsigned long long)dims[a]);
+    return err_set(SALTO_ERR_INPUT, "%s: dataset %s: shape [%s], expected [%s] for this scene",
+                   path, name, h, w);
   }
-  GO(check_checkpoint(path, file, c));
+  if (dims[0] == 0)
+    dims[0] = have[0];
+  return SALTO_OK;
+}
+
+/* The dataset name, opened and checked (check_shape); -1 with the message set. */
+static hid_t open_checked(const char *path, hid_t file, const char *name, H5T_class_t k,
+                          size_t size, int rank, hsize_t *dims) {
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0) {
+    err_set(SALTO_ERR_INPUT, "%s: dataset %s: missing", path, name);
+    return -1;
+  }
+  const hid_t dset = H5Dopen2(file, name, H5P_DEFAULT);
+  if (dset < 0) {
+    err_set(SALTO_ERR_INPUT, "%s: dataset %s: cannot open: damaged", path, name);
+    return -1;
+  }
+  if (check_shape(path, dset, name, k, size, rank, dims)) {
+    H5Dclose(dset);
+    return -1;
+  }
+  return dset;
+}
+
+/* The checksum written with the data against the one of what was read. */
+static int check_sum(const char *path, hid_t loc, const char *name, uint64_t sum) {
+  uint64_t stored = 0;
+  if (read_attr(loc, "checksum", H5T_NATIVE_UINT64, &stored) < 0)
+    return err_set(SALTO_ERR_INPUT, "%s: %s: no checksum", path, name);
+  if (stored != sum)
+    return err_set(SALTO_ERR_INPUT, "%s: %s: damaged (its checksum %016llx is not the data's "
+                   "%016llx)", path, name, (unsigned long long)stored, (unsigned long long)sum);
+  return SALTO_OK;
+}
+
+static int read_failed(const char *path, const char *name) {
+  return err_set(SALTO_ERR_INPUT, "%s: dataset %s: cannot read: damaged or truncated", path, name);
+}
+
+static int check_finite(const char *path, const char *name, const double *v, size_t n) {
+  for (size_t k = 0; k < n; ++k)
+    if (!isfinite(v[k]))
+      return err_set(SALTO_ERR_INPUT, "%s: dataset %s: value %zu is %g", path, name, k, v[k]);
+  return SALTO_OK;
+}
+
+/* Collective: the populations into lb, their shape and checksum checked. */
+static int read_populations(const char *path, hid_t file, lbm_t *lb) {
+  const decomp_t *d = lbm_decomp(lb);
+  field_t *fd = lbm_field(lb);
+  int rc = SALTO_OK;
+  hsize_t dims[4] = {LB_Q, (hsize_t)d->n[0], (hsize_t)d->n[1], (hsize_t)d->n[2]};
+  hsize_t mdims[3] = {(hsize_t)fd->lx, (hsize_t)fd->ly, (hsize_t)fd->lz};
+  hsize_t mstart[3] = {1, 1, 1}, mcount[3] = {(hsize_t)fd->nx, (hsize_t)fd->ny, (hsize_t)fd->nz};
+  hid_t fspace = -1, mspace = -1, dset = -1, xfer = -1;
+  dset = open_checked(path, file, "populations", H5T_FLOAT, sizeof *fd->f, 4, dims);
+  if (dset < 0)
+    return SALTO_ERR_INPUT;
+  H5_CHECK(fspace = H5Dget_space(dset));
+  H5_CHECK(mspace = H5Screate_simple(3, mdims, NULL));
+  H5_CHECK(H5Sselect_hyperslab(mspace, H5S_SELECT_SET, mstart, NULL, mcount, NULL));
+  H5_CHECK(xfer = H5Pcreate(H5P_DATASET_XFER));
+  H5_CHECK(H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE));
+  /* Every rank takes part in every collective read, whatever failed before. */
+  for (int i = 0; i < LB_Q; ++i) {
+    hsize_t fstart[4] = {(hsize_t)i, (hsize_t)d->x0, 0, 0};
+    hsize_t fcount[4] = {1, (hsize_t)fd->nx, (hsize_t)fd->ny, (hsize_t)fd->nz};
+    H5_CHECK(H5Sselect_hyperslab(fspace, H5S_SELECT_SET, fstart, NULL, fcount, NULL));
+    if (H5Dread(dset, H5_REAL, mspace, fspace, xfer, fd->f + (size_t)i * fd->ncell) < 0 && !rc)
+      rc = read_failed(path, "populations");
+  }
+  uint64_t sum = 0;
+  rc = err_agree(d->comm, rc);
+  if (!rc)
+    rc = populations_checksum(lb, &sum);
+  if (!rc)
+    rc = check_sum(path, dset, "dataset populations", sum);
+done:
+  if (xfer >= 0) H5Pclose(xfer);
+  if (dset >= 0) H5Dclose(dset);
+  if (mspace >= 0) H5Sclose(mspace);
+  if (fspace >= 0) H5Sclose(fspace);
+  return rc;
+}
+
+/* n finite doubles that every rank reads whole, checked. */
+static int read_small(const char *path, hid_t file, const char *name, double *v, hsize_t n) {
+  hsize_t dims[1] = {n};
+  const hid_t dset = open_checked(path, file, name, H5T_FLOAT, sizeof *v, 1, dims);
+  if (dset < 0)
+    return SALTO_ERR_INPUT;
+  int rc = H5Dread(dset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v) < 0
+               ? read_failed(path, name)
+               : SALTO_OK;
+  char what[64];
+  snprintf(what, sizeof what, "dataset %s", name);
+  if (!rc)
+    rc = check_sum(path, dset, what, io_hash(IO_HASH_SEED, v, n * sizeof *v));
+  if (!rc)
+    rc = check_finite(path, name, v, n);
+  H5Dclose(dset);
+  return rc;
+}
+
+/* Bytes that every rank reads whole (*v malloc'ed; absent: none), checked. */
+static int read_bytes(const char *path, hid_t file, const char *name, unsigned char **v,
+                      size_t *len) {
+  *v = NULL;
+  *len = 0;
+  if (H5Lexists(file, name, H5P_DEFAULT) <= 0)
+    return SALTO_OK;
+  hsize_t dims[1] = {0};
+  const hid_t dset = open_checked(path, file, name, H5T_INTEGER, 1, 1, dims);
+  if (dset < 0)
+    return SALTO_ERR_INPUT;
+  *len = dims[0];
+  int rc = (*v = malloc(*len ? *len : 1)) ? SALTO_OK
+                                          : err_set(SALTO_ERR_SYSTEM, "out of memory for the checkpoint");
+  if (!rc && H5Dread(dset, H5T_NATIVE_UCHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, *v) < 0)
+    rc = read_failed(path, name);
+  char what[64];
+  snprintf(what, sizeof what, "dataset %s", name);
+  if (!rc)
+    rc = check_sum(path, dset, what, io_hash(IO_HASH_SEED, *v, *len));
+  H5Dclose(dset);
+  return rc;
+}
+
+/* The per-plane bed tally: every rank reads the global table, keeps its planes. */
+static int read_bed(const char *path, hid_t file, const decomp_t *d, double *bed) {
+  double *all = calloc(3 * (size_t)d->n[0], sizeof *all);
+  if (!all)
+    return err_set(SALTO_ERR_SYSTEM, "out of memory for the checkpoint");
+  const int rc = read_small(path, file, "bed_momentum", all, 3 * (hsize_t)d->n[0]);
+  if (!rc)
+    memcpy(bed, all + 3 * d->x0, 3 * (size_t)d->nx * sizeof *bed);
+  free(all);
+  return rc;
+}
+
+/* The scalar attributes, their checksum and what a run can have left in them. */
+static int read_attributes(const char *path, hid_t file, io_checkpoint_t *c) {
   char *hash = read_string_attr(file, "initial_hash");
   snprintf(c->initial_hash, sizeof c->initial_hash, "%s", hash ? hash : "");
   free(hash);
-  H5_CHECK(read_attr(file, "step", H5T_NATIVE_LONG, &c->step));
-  H5_CHECK(read_attr(file, "bed_steps", H5T_NATIVE_LONG, &c->bed_steps));
-  H5_CHECK(read_attr(file, "density_deviation", H5T_NATIVE_DOUBLE, &c->density_deviation));
-  H5_CHECK(read_attr(file, "late_deviation", H5T_NATIVE_DOUBLE, &c->late_deviation));
-  GO(small_io(file, "initial_totals", c->totals, 6, 0, d->rank));
-  GO(populations_io(file, lb, 0));
-  GO(bed_io(file, d, bed, 0));
+  static const char *names[4] = {"step", "bed_steps", "density_deviation", "late_deviation"};
+  if (read_attr(file, names[0], H5T_NATIVE_LONG, &c->step) < 0 ||
+      read_attr(file, names[1], H5T_NATIVE_LONG, &c->bed_steps) < 0 ||
+      read_attr(file, names[2], H5T_NATIVE_DOUBLE, &c->density_deviation) < 0 ||
+      read_attr(file, names[3], H5T_NATIVE_DOUBLE, &c->late_deviation) < 0)
+    return err_set(SALTO_ERR_INPUT, "%s: attributes: one of step, bed_steps, density_deviation, "
+                   "late_deviation is missing or not a number", path);
+  CHECK(check_sum(path, file, "attributes", attributes_checksum(c)));
+  /* Steps go in pairs; the bed's window lies within the run. */
+  if (c->step < 0 || c->step % 2 != 0)
+    return err_set(SALTO_ERR_INPUT, "%s: attribute step: %ld is not a count of step pairs (even, "
+                   ">= 0)", path, c->step);
+  if (c->bed_steps < 0 || c->bed_steps > c->step)
+    return err_set(SALTO_ERR_INPUT, "%s: attribute bed_steps: %ld is not within [0, step = %ld]",
+                   path, c->bed_steps, c->step);
+  if (!(c->density_deviation >= 0 && isfinite(c->density_deviation)) ||
+      !(c->late_deviation >= 0 && c->late_deviation <= c->density_deviation))
+    return err_set(SALTO_ERR_INPUT, "%s: attributes density_deviation, late_deviation: %g, %g are "
+                   "not finite with 0 <= late <= all", path, c->density_deviation,
+                   c->late_deviation);
+  return SALTO_OK;
+}
+
+/* Collective (every check gives the same outcome on every rank: they read
+ * the same metadata, and the populations' checksum is agreed). */
+static int read_checkpoint_file(const char *path, hid_t file, lbm_t *lb, io_checkpoint_t *c,
+                                double *bed, double *outlet) {
+  const decomp_t *d = lbm_decomp(lb);
+  CHECK(check_checkpoint(path, file, c));
+  CHECK(read_attributes(path, file, c));
+  CHECK(read_small(path, file, "initial_totals", c->totals, 6));
+  if (!(c->totals[0] > 0 && c->totals[5] > 0))
+    return err_set(SALTO_ERR_INPUT, "%s: dataset initial_totals: mass %g and fluid cells %g must "
+                   "be above 0", path, c->totals[0], c->totals[5]);
+  CHECK(read_populations(path, file, lb));
+  CHECK(read_bed(path, file, d, bed));
   if (outlet)
-    GO(small_io(file, "outlet_previous", outlet, 5 * (hsize_t)d->n[1] * d->n[2], 0, d->rank));
-  c->grains = NULL;
-  c->grains_len = 0;
-  GO(bytes_io(file, "grains", &c->grains, &c->grains_len, 0, d->rank));
-done:
-  if (file >= 0) H5Fclose(file);
-  if (fapl >= 0) H5Pclose(fapl);
-  return rc;
+    CHECK(read_small(path, file, "outlet_previous", outlet, 5 * (hsize_t)d->n[1] * d->n[2]));
+  return read_bytes(path, file, "grains", &c->grains, &c->grains_len);
+}
+
+/* Only a regular file is opened: a FIFO would block every rank, a folder
+ * gives HDF5's stack of errors. */
+static int check_regular(const char *path) {
+  struct stat st;
+  if (stat(path, &st) != 0)
+    return err_set(SALTO_ERR_INPUT, "%s: cannot open: missing, truncated or not HDF5 (%s)", path,
+                   strerror(errno));
+  if (!S_ISREG(st.st_mode))
+    return err_set(SALTO_ERR_INPUT, "%s: cannot open: %s, not a regular file", path,
+                   S_ISDIR(st.st_mode) ? "a folder" : "a FIFO, device or socket");
+  return SALTO_OK;
 }
 
 int io_checkpoint_read(const char *path, lbm_t *lb, io_checkpoint_t *c, double *bed,
                        double *outlet) {
-  return err_agree(lbm_decomp(lb)->comm, read_checkpoint_file(path, lb, c, bed, outlet));
+  const decomp_t *d = lbm_decomp(lb);
+  c->grains = NULL;
+  c->grains_len = 0;
+  CHECK(err_agree(d->comm, check_regular(path)));
+  int rc = SALTO_OK;
+  hid_t fapl = -1, file = -1;
+  /* HDF5's own stack of errors is silenced: the first failure is reported
+   * once, naming the file and the dataset. */
+  H5E_BEGIN_TRY {
+    fapl = H5Pcreate(H5P_FILE_ACCESS);
+    if (fapl < 0 || H5Pset_fapl_mpio(fapl, d->comm, MPI_INFO_NULL) < 0)
+      rc = err_set(SALTO_ERR_SYSTEM, "%s: cannot set up parallel HDF5", path);
+    if (!rc && (file = H5Fopen(path, H5F_ACC_RDONLY, fapl)) < 0)
+      rc = err_set(SALTO_ERR_INPUT, "%s: cannot open: missing, truncated or not HDF5", path);
+    if (!rc)
+      rc = read_checkpoint_file(path, file, lb, c, bed, outlet);
+    if (file >= 0)
+      H5Fclose(file);
+    if (fapl >= 0)
+      H5Pclose(fapl);
+  } H5E_END_TRY;
+  return err_agree(d->comm, rc);
 }

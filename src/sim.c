@@ -353,6 +353,39 @@ static int pack_grains(const sim_t *s, unsigned char **buf, size_t *len) {
   return err_agree(s->comm, rc);
 }
 
+/* Whether grain g of a checkpoint can be one of this scene's: finite, its
+ * radius and density the scene's, a moving one inside the box on its closed
+ * axes (x is wrapped on a periodic one) and slower than the lattice's sound. */
+static const char *grain_state_wrong(const sim_t *s, const grain_t *g, int status) {
+  const sim_options_t *o = s->o;
+  const coupling_grain_t *own = NULL;
+  for (int k = 0; k < o->ngrains && !own; ++k)
+    if (o->grains[k].g.id == g->id)
+      own = &o->grains[k];
+  if (!own)
+    return "its id is not among the scene's grains";
+  double all[17] = {g->radius, g->density};
+  for (int a = 0; a < 3; ++a) {
+    all[2 + a] = g->x[a], all[5 + a] = g->v[a], all[8 + a] = g->w[a];
+    all[11 + a] = g->f[a], all[14 + a] = g->t[a];
+  }
+  for (int k = 0; k < 17; ++k)
+    if (!isfinite(all[k]))
+      return "a value of its state is not finite";
+  if (status == GRAIN_WAITING)
+    return NULL;
+  if (g->radius != own->g.radius || g->density != own->g.density)
+    return "its radius or density is not the scene's";
+  if (status != GRAIN_MOVING)
+    return NULL;
+  for (int a = 0; a < 3; ++a)
+    if ((!o->periodic[a] || a == 0) && !(g->x[a] >= 0 && g->x[a] <= o->n[a]))
+      return "its centre is outside the box";
+  if (!(g->v[0] * g->v[0] + g->v[1] * g->v[1] + g->v[2] * g->v[2] < LB_CS2))
+    return "it moves faster than the lattice's speed of sound";
+  return NULL;
+}
+
 static int unpack_grains(sim_t *s, const unsigned char *b, size_t len, long step) {
   int n, count;
   coupling_grains(s->grains, NULL, &count);
@@ -361,7 +394,8 @@ static int unpack_grains(sim_t *s, const unsigned char *b, size_t len, long step
   if (b && len >= sizeof n)
     memcpy(&n, b, sizeof n);
   if (!b || len < head || n != count)
-    return err_set(SALTO_ERR_INPUT, "%s/checkpoint.h5: holds no state of this scene's %d grains",
+    return err_set(SALTO_ERR_INPUT, "%s/checkpoint.h5: dataset grains: holds no state of this "
+                   "scene's %d grains",
                    s->o->output_dir, count);
   const unsigned char *p = b + sizeof n;
   grain_t *g = malloc((size_t)n * sizeof *g);
@@ -371,9 +405,14 @@ static int unpack_grains(sim_t *s, const unsigned char *b, size_t len, long step
   if (!rc) {
     memcpy(g, p, (size_t)n * sizeof *g), p += (size_t)n * sizeof *g;
     memcpy(status, p, (size_t)n * sizeof *status), p += (size_t)n * sizeof *status;
-    for (int k = 0; k < n && !rc; ++k)
-      if (status[k] < GRAIN_WAITING || status[k] > GRAIN_GONE)
-        rc = err_set(SALTO_ERR_INPUT, "%s/checkpoint.h5: its grains are damaged", s->o->output_dir);
+    for (int k = 0; k < n && !rc; ++k) {
+      const char *wrong = status[k] < GRAIN_WAITING || status[k] > GRAIN_GONE
+                              ? "its status is none of waiting, moving, gone"
+                              : grain_state_wrong(s, &g[k], status[k]);
+      if (wrong)
+        rc = err_set(SALTO_ERR_INPUT, "%s/checkpoint.h5: dataset grains: grain %ld (%d of %d): %s",
+                     s->o->output_dir, g[k].id, k + 1, n, wrong);
+    }
     memcpy(pending, p, (size_t)n * COUPLING_PENDING * sizeof *pending);
     p += (size_t)n * COUPLING_PENDING * sizeof *pending;
   }
