@@ -1,11 +1,13 @@
 /* The scene binder: the table of every key salto reads, and the translation of
  * a validated scene into plain options in lattice units. */
+#include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "error.h"
+#include "io.h"
 #include "lattice.h"
 #include "profile.h"
 #include "sim.h"
@@ -584,6 +586,35 @@ static int fingerprint(const scene_t *s, char **out) {
   return SALTO_OK;
 }
 
+static const char *const input_keys[3] = {"inlet.profile", "bed.file", "grains.file"};
+
+/* The input file of input_keys[k] the run reads ("none": none); grains.file
+ * only with grains.source = file. */
+static const char *input_file(const scene_t *s, int k) {
+  if (k == 2 && scene_choice(s, "grains.source") != 2)
+    return "none";
+  return scene_string(s, input_keys[k]);
+}
+
+/* Appends to the fingerprint a line `key.content = sum path` per input file,
+ * so that a checkpoint is not continued with a file changed under its name. */
+static int fingerprint_inputs(const scene_t *s, char **fp) {
+  for (int k = 0; k < 3; ++k) {
+    const char *path = input_file(s, k);
+    if (strcmp(path, "none") == 0)
+      continue;
+    uint64_t sum;
+    CHECK(io_file_hash(path, &sum));
+    const size_t had = strlen(*fp), add = strlen(input_keys[k]) + strlen(path) + 40;
+    char *grown = realloc(*fp, had + add);
+    if (!grown)
+      return err_set(SALTO_ERR_SYSTEM, "out of memory for the scene's fingerprint");
+    snprintf(grown + had, add, "%s.content = %016" PRIx64 " %s\n", input_keys[k], sum, path);
+    *fp = grown;
+  }
+  return SALTO_OK;
+}
+
 int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
   memset(o, 0, sizeof *o);
   int rc = read_grid(s, o);
@@ -618,6 +649,8 @@ int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
     rc = resolved_text(s, &o->scene_text, &len);
   if (!rc)
     rc = fingerprint(s, &o->fingerprint);
+  if (!rc)
+    rc = fingerprint_inputs(s, &o->fingerprint);
   if (rc)
     sim_options_free(o);
   return rc;
