@@ -123,6 +123,11 @@ static int check_place(const scene_t *s, const sim_options_t *o, int k) {
   for (int a = 0; a < 3; ++a) {
     static const char *key[3] = {"grains.x", "grains.y", "grains.z"};
     const double x = g->g.x[a];
+    if (o->periodic[a] && !(x >= 0 && x <= o->n[a])) { /* may cross a periodic side, not lie beyond */
+      snprintf(what, sizeof what, "at %s = %.4g mm lies outside the box [0, %.4g] mm", key[a] + 7,
+               x * dx * 1e3, o->n[a] * dx * 1e3);
+      return grain_error(s, o, key[a], k, what);
+    }
     if (!o->periodic[a] && (x - r < 0 || x + r > o->n[a])) {
       snprintf(what, sizeof what, "at %s = %.4g mm reaches out of the box [0, %.4g] mm", key[a] + 7,
                x * dx * 1e3, o->n[a] * dx * 1e3);
