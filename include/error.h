@@ -29,21 +29,20 @@ void err_clear(void);
  * so that the root can print the one message that explains the failure. */
 int err_agree(MPI_Comm comm, int rc);
 
-/* Records an MPI failure with the call's text and place. */
-int err_mpi(int mpi_rc, const char *call, const char *file, int line);
+/* Makes every MPI error on MPI_COMM_WORLD, and the communicators made from
+ * it, end the run: the failing rank prints `salto: MPI error: reason` and
+ * aborts every rank with exit status SALTO_ERR_SYSTEM. Open MPI cannot go on
+ * on a communicator after a failure, so a returned code could not even be
+ * agreed on (err_agree is a collective) and the other ranks would wait; and
+ * MPI's own fatal handler exits with the error class, which can read as
+ * salto's 2, 3 or 4. MPI calls are therefore not checked one by one. */
+void err_mpi_fatal(void);
 
 #define CHECK(call)              \
   do {                           \
     int check_rc_ = (call);      \
     if (check_rc_ != SALTO_OK)   \
       return check_rc_;          \
-  } while (0)
-
-#define MPI_CHECK(call)                                      \
-  do {                                                       \
-    int mpi_rc_ = (call);                                    \
-    if (mpi_rc_ != MPI_SUCCESS)                              \
-      return err_mpi(mpi_rc_, #call, __FILE__, __LINE__);    \
   } while (0)
 
 #endif

@@ -161,7 +161,7 @@ int coupling_momentum(const coupling_t *c, double p[3]) {
   for (int k = 0; k < c->n; ++k)
     for (int a = 0; a < 3; ++a)
       mine[a] += c->acc[ACC * k + a] + c->cover[ACC * k + a] + c->reservoir[ACC * k + a];
-  MPI_CHECK(MPI_Allreduce(mine, pending, 3, MPI_INT64_T, MPI_SUM, c->d->comm));
+  MPI_Allreduce(mine, pending, 3, MPI_INT64_T, MPI_SUM, c->d->comm);
   for (int a = 0; a < 3; ++a) {
     p[a] = (double)pending[a] / FIXED_SCALE;
     for (int k = 0; k < c->n; ++k)
@@ -646,12 +646,12 @@ static int after_step(void *ctx, int odd) {
   if (!odd && c->dt == 2)
     return SALTO_OK; /* the grains move once per step pair (coupling.h) */
   const int count = 2 * ACC * c->n; /* the links' and the cells' sums */
-  MPI_CHECK(MPI_Reduce(c->acc, c->sum, count, MPI_INT64_T, MPI_SUM, 0, c->d->comm));
+  MPI_Reduce(c->acc, c->sum, count, MPI_INT64_T, MPI_SUM, 0, c->d->comm);
   memset(c->acc, 0, (size_t)count * sizeof *c->acc);
   int rc = c->rank == 0 ? move_grains(c) : SALTO_OK;
   CHECK(err_agree(c->d->comm, rc));
-  MPI_CHECK(MPI_Bcast(c->g, (int)(c->n * sizeof *c->g), MPI_BYTE, 0, c->d->comm));
-  MPI_CHECK(MPI_Bcast(c->status, c->n, MPI_INT, 0, c->d->comm));
+  MPI_Bcast(c->g, (int)(c->n * sizeof *c->g), MPI_BYTE, 0, c->d->comm);
+  MPI_Bcast(c->status, c->n, MPI_INT, 0, c->d->comm);
   c->step += c->dt;
   release(c);
   rc = update_mask(c, odd, 1);
@@ -777,10 +777,9 @@ int coupling_pending(const coupling_t *c, int64_t *total) {
       m[ACC + q] = c->cover[ACC * k + q];
       m[2 * ACC + q] = c->reservoir[ACC * k + q];
     }
-  const int rc = MPI_Allreduce(mine, total, COUPLING_PENDING * c->n, MPI_INT64_T, MPI_SUM,
-                               c->d->comm);
+  MPI_Allreduce(mine, total, COUPLING_PENDING * c->n, MPI_INT64_T, MPI_SUM, c->d->comm);
   free(mine);
-  return rc == MPI_SUCCESS ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "MPI_Allreduce failed");
+  return SALTO_OK;
 }
 
 int coupling_restore(coupling_t *c, const grain_t *g, const int *status, const int64_t *pending,

@@ -10,8 +10,8 @@ void decomp_slab(int nx_global, int size, int r, int *x0, int *nx) {
 
 int decomp_init(decomp_t *d, MPI_Comm comm, const int n[3], const int periodic[3]) {
   d->comm = comm;
-  MPI_CHECK(MPI_Comm_rank(comm, &d->rank));
-  MPI_CHECK(MPI_Comm_size(comm, &d->size));
+  MPI_Comm_rank(comm, &d->rank);
+  MPI_Comm_size(comm, &d->size);
   for (int a = 0; a < 3; ++a) {
     d->n[a] = n[a];
     d->periodic[a] = periodic[a];

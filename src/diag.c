@@ -22,10 +22,9 @@ static int gather_planes(const decomp_t *d, const double *planes, int k, double 
     counts[r] = nx * k;
     displs[r] = x0 * k;
   }
-  const int rc = MPI_Allgatherv(planes, d->nx * k, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE,
-                                d->comm);
+  MPI_Allgatherv(planes, d->nx * k, MPI_DOUBLE, all, counts, displs, MPI_DOUBLE, d->comm);
   free(counts), free(displs);
-  return rc == MPI_SUCCESS ? SALTO_OK : err_mpi(rc, "MPI_Allgatherv", __FILE__, __LINE__);
+  return SALTO_OK;
 }
 
 /* Adds per-plane partial sums in global plane order: the same bits on any
@@ -152,8 +151,8 @@ int diag_totals(const lbm_t *lb, diag_totals_t *t) {
     t->momentum[a] = tot[1 + a];
   t->energy = tot[4];
   t->fluid_cells = tot[5];
-  MPI_CHECK(MPI_Allreduce(&ctx.vmax, &t->max_speed, 1, MPI_DOUBLE, MPI_MAX, d->comm));
-  MPI_CHECK(MPI_Allreduce(&ctx.hash, &t->hash, 1, MPI_UINT64_T, MPI_BXOR, d->comm));
+  MPI_Allreduce(&ctx.vmax, &t->max_speed, 1, MPI_DOUBLE, MPI_MAX, d->comm);
+  MPI_Allreduce(&ctx.hash, &t->hash, 1, MPI_UINT64_T, MPI_BXOR, d->comm);
   return SALTO_OK;
 }
 
@@ -192,14 +191,14 @@ int diag_check(const lbm_t *lb, long step, double max_speed, double *mean_densit
   CHECK(rc);
   *mean_density = 1.0 + sums[0] / sums[1];
   long long global_first = LLONG_MAX;
-  MPI_CHECK(MPI_Allreduce(&k.first, &global_first, 1, MPI_LONG_LONG, MPI_MIN, d->comm));
+  MPI_Allreduce(&k.first, &global_first, 1, MPI_LONG_LONG, MPI_MIN, d->comm);
   if (global_first == LLONG_MAX)
     return SALTO_OK;
   /* The owner of the first bad cell tells everyone what it saw. */
   int owner = k.first == global_first ? d->rank : -1, root = -1;
-  MPI_CHECK(MPI_Allreduce(&owner, &root, 1, MPI_INT, MPI_MAX, d->comm));
+  MPI_Allreduce(&owner, &root, 1, MPI_INT, MPI_MAX, d->comm);
   double seen[2] = {k.rho, k.speed};
-  MPI_CHECK(MPI_Bcast(seen, 2, MPI_DOUBLE, root, d->comm));
+  MPI_Bcast(seen, 2, MPI_DOUBLE, root, d->comm);
   const int gz = (int)(global_first % d->n[2]), gy = (int)(global_first / d->n[2] % d->n[1]);
   const int gx = (int)(global_first / ((long long)d->n[1] * d->n[2]));
   return err_set(SALTO_ERR_UNSTABLE,

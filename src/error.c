@@ -20,12 +20,22 @@ const char *err_message(void) { return err_text; }
 
 void err_clear(void) { err_text[0] = '\0'; }
 
-int err_mpi(int mpi_rc, const char *call, const char *file, int line) {
+static void mpi_fatal(MPI_Comm *comm, int *code, ...) {
+  (void)comm;
   char reason[MPI_MAX_ERROR_STRING];
   int len = 0;
-  if (MPI_Error_string(mpi_rc, reason, &len) != MPI_SUCCESS)
-    snprintf(reason, sizeof reason, "MPI error %d", mpi_rc);
-  return err_set(SALTO_ERR_SYSTEM, "%s:%d: %s failed: %s", file, line, call, reason);
+  if (MPI_Error_string(*code, reason, &len) != MPI_SUCCESS)
+    snprintf(reason, sizeof reason, "error code %d", *code);
+  fprintf(stderr, "salto: MPI error: %s\n", reason);
+  fflush(stderr);
+  MPI_Abort(MPI_COMM_WORLD, SALTO_ERR_SYSTEM);
+}
+
+void err_mpi_fatal(void) {
+  MPI_Errhandler h;
+  MPI_Comm_create_errhandler(mpi_fatal, &h);
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, h);
+  MPI_Errhandler_free(&h);
 }
 
 int err_agree(MPI_Comm comm, int rc) {

@@ -109,8 +109,8 @@ static int region_type(const field_t *fd, int plane, const int slots[5], MPI_Dat
   const size_t first = field_index(fd, plane, -1, -1);
   for (int k = 0; k < 5; ++k)
     displ[k] = (MPI_Aint)(((size_t)slots[k] * fd->ncell + first) * sizeof(lb_real_t));
-  MPI_CHECK(MPI_Type_create_hindexed_block(5, fd->ly * fd->lz, displ, LB_REAL_MPI, t));
-  MPI_CHECK(MPI_Type_commit(t));
+  MPI_Type_create_hindexed_block(5, fd->ly * fd->lz, displ, LB_REAL_MPI, t);
+  MPI_Type_commit(t);
   return SALTO_OK;
 }
 
@@ -157,14 +157,14 @@ int field_halo_start(field_halo_t *h, field_halo_dir_t dir) {
   const int to_right = dir == FIELD_HALO_PULL ? EDGE_RIGHT : GHOST_RIGHT;
   const int to_left = dir == FIELD_HALO_PULL ? EDGE_LEFT : GHOST_LEFT;
   lb_real_t *b = h->base;
-  MPI_CHECK(MPI_Irecv(b, 1, h->region[from_left], h->left, TAG_RIGHTWARD, h->comm, &h->req[0]));
-  MPI_CHECK(MPI_Irecv(b, 1, h->region[from_right], h->right, TAG_LEFTWARD, h->comm, &h->req[1]));
-  MPI_CHECK(MPI_Isend(b, 1, h->region[to_right], h->right, TAG_RIGHTWARD, h->comm, &h->req[2]));
-  MPI_CHECK(MPI_Isend(b, 1, h->region[to_left], h->left, TAG_LEFTWARD, h->comm, &h->req[3]));
+  MPI_Irecv(b, 1, h->region[from_left], h->left, TAG_RIGHTWARD, h->comm, &h->req[0]);
+  MPI_Irecv(b, 1, h->region[from_right], h->right, TAG_LEFTWARD, h->comm, &h->req[1]);
+  MPI_Isend(b, 1, h->region[to_right], h->right, TAG_RIGHTWARD, h->comm, &h->req[2]);
+  MPI_Isend(b, 1, h->region[to_left], h->left, TAG_LEFTWARD, h->comm, &h->req[3]);
   return SALTO_OK;
 }
 
 int field_halo_finish(field_halo_t *h) {
-  MPI_CHECK(MPI_Waitall(4, h->req, MPI_STATUSES_IGNORE));
+  MPI_Waitall(4, h->req, MPI_STATUSES_IGNORE);
   return SALTO_OK;
 }

@@ -54,11 +54,11 @@ static int read_scene_text(const char *path, char **text, long *len) {
     }
   }
   CHECK(err_agree(MPI_COMM_WORLD, rc));
-  MPI_CHECK(MPI_Bcast(len, 1, MPI_LONG, 0, MPI_COMM_WORLD));
+  MPI_Bcast(len, 1, MPI_LONG, 0, MPI_COMM_WORLD);
   if (rank != 0 && !(*text = malloc((size_t)*len + 1)))
     rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the scene text");
   CHECK(err_agree(MPI_COMM_WORLD, rc));
-  MPI_CHECK(MPI_Bcast(*text, (int)*len, MPI_CHAR, 0, MPI_COMM_WORLD));
+  MPI_Bcast(*text, (int)*len, MPI_CHAR, 0, MPI_COMM_WORLD);
   (*text)[*len] = '\0';
   return SALTO_OK;
 }
@@ -197,6 +197,7 @@ static int info_option(int argc, char **argv, int rank, int *rc) {
 
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
+  err_mpi_fatal();
   int rank = 0, rc = SALTO_OK;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (info_option(argc, argv, rank, &rc)) {

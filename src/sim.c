@@ -346,8 +346,7 @@ static int pack_grains(const sim_t *s, unsigned char **buf, size_t *len) {
   free(pending);
   free(traj);
   unsigned long long total = head + tlen;
-  if (MPI_Bcast(&total, 1, MPI_UNSIGNED_LONG_LONG, 0, s->comm) != MPI_SUCCESS && !rc)
-    rc = err_set(SALTO_ERR_SYSTEM, "MPI_Bcast of the checkpoint's length failed");
+  MPI_Bcast(&total, 1, MPI_UNSIGNED_LONG_LONG, 0, s->comm);
   *buf = b;
   *len = (size_t)total;
   return err_agree(s->comm, rc);
@@ -688,7 +687,7 @@ static int gather_perf(const sim_t *s, perf_t *p) {
   double mine[8] = {t->sweeps,  t->boundaries, t->ghosts,        t->halo_wait,
                     peak_rss(), t->grains,     s->output_seconds, s->check_seconds},
          all[8];
-  MPI_CHECK(MPI_Allreduce(mine, all, 8, MPI_DOUBLE, MPI_SUM, s->comm));
+  MPI_Allreduce(mine, all, 8, MPI_DOUBLE, MPI_SUM, s->comm);
   p->t.sweeps = all[0] / s->size;
   p->t.boundaries = all[1] / s->size;
   p->t.ghosts = all[2] / s->size;

@@ -217,14 +217,13 @@ int snapshot_series_create(MPI_Comm comm, const char *dir, const snapshot_option
   rc = err_agree(comm, rc);
   long n = s->n;
   if (!rc)
-    rc = MPI_Bcast(&n, 1, MPI_LONG, 0, comm) == MPI_SUCCESS ? SALTO_OK : SALTO_ERR_SYSTEM;
+    MPI_Bcast(&n, 1, MPI_LONG, 0, comm);
   if (!rc && s->rank != 0)
     for (long k = 0; k < n && !rc; ++k)
       rc = push_record(s, &(io_snapshot_info_t){0});
   rc = err_agree(comm, rc);
-  if (!rc && n > 0 &&
-      MPI_Bcast(s->rec, (int)(n * (long)sizeof *s->rec), MPI_BYTE, 0, comm) != MPI_SUCCESS)
-    rc = err_set(SALTO_ERR_SYSTEM, "cannot share the snapshot series");
+  if (!rc && n > 0)
+    MPI_Bcast(s->rec, (int)(n * (long)sizeof *s->rec), MPI_BYTE, 0, comm);
   if (rc) {
     snapshot_series_free(&s);
     return rc;
