@@ -545,13 +545,17 @@ static int populations_checksum(const lbm_t *lb, uint64_t *sum) {
   return SALTO_OK;
 }
 
-/* The checksum of the scalar attributes the run continues with. */
-static uint64_t attributes_checksum(const io_checkpoint_t *c) {
+/* The checksum of the attributes the run continues with or is checked by:
+ * the scalars, the initial hash, the fingerprint and the precision. */
+static uint64_t attributes_checksum(const io_checkpoint_t *c, const char *fingerprint,
+                                    const char *precision) {
   const int64_t steps[2] = {c->step, c->bed_steps};
   const double dev[2] = {c->density_deviation, c->late_deviation};
   uint64_t h = io_hash(IO_HASH_SEED, steps, sizeof steps);
   h = io_hash(h, dev, sizeof dev);
-  return io_hash(h, c->initial_hash, strlen(c->initial_hash));
+  h = io_hash(h, c->initial_hash, strlen(c->initial_hash));
+  h = io_hash(h, fingerprint, strlen(fingerprint));
+  return io_hash(h, precision, strlen(precision));
 }
 
 static herr_t attr_checksum(hid_t loc, uint64_t sum) {
@@ -667,7 +671,7 @@ static int write_checkpoint_file(const char *path, const lbm_t *lb, const io_che
   H5_CHECK(attr_string(file, "precision", LB_PRECISION));
   H5_CHECK(attr_string(file, "fingerprint", c->fingerprint));
   H5_CHECK(attr_string(file, "initial_hash", c->initial_hash));
-  H5_CHECK(attr_checksum(file, attributes_checksum(c)));
+  H5_CHECK(attr_checksum(file, attributes_checksum(c, c->fingerprint, LB_PRECISION)));
   H5_CHECK(attr_string(file, "git_revision", SALTO_GIT_REV));
   H5_CHECK(attr_long(file, "complete", 1));
 done:
@@ -716,28 +720,6 @@ static int other_scene(const char *path, const char *line) {
                    "it", path, (int)(tag - line), line, file + 1);
   return err_set(SALTO_ERR_INPUT, "%s: the checkpoint is of another scene: it does not have '%s'",
                  path, line);
-}
-
-static int check_checkpoint(const char *path, hid_t file, const io_checkpoint_t *c) {
-  long format = 0, complete = 0;
-  if (read_attr(file, "complete", H5T_NATIVE_LONG, &complete) < 0 || complete != 1)
-    return err_set(SALTO_ERR_INPUT, "%s: not a complete salto checkpoint", path);
-  if (read_attr(file, "format", H5T_NATIVE_LONG, &format) < 0 || format != IO_CHECKPOINT_FORMAT)
-    return err_set(SALTO_ERR_INPUT, "%s: checkpoint format %ld, this salto reads format %d", path,
-                   format, IO_CHECKPOINT_FORMAT);
-  char *prec = read_string_attr(file, "precision"), *fp = read_string_attr(file, "fingerprint");
-  int rc = SALTO_OK;
-  if (!prec || strcmp(prec, LB_PRECISION) != 0)
-    rc = err_set(SALTO_ERR_INPUT, "%s: a %s precision checkpoint, this salto stores %s", path,
-                 prec ? prec : "unknown", LB_PRECISION);
-  else if (!fp || strcmp(fp, c->fingerprint) != 0) {
-    char line[512];
-    first_difference(c->fingerprint, fp ? fp : "", line, sizeof line);
-    rc = other_scene(path, line);
-  }
-  free(prec);
-  free(fp);
-  return rc;
 }
 
 static const char *class_name(H5T_class_t k) {
@@ -914,20 +896,23 @@ static int read_bed(const char *path, hid_t file, const decomp_t *d, double *bed
   return rc;
 }
 
-/* The scalar attributes, their checksum and what a run can have left in them. */
-static int read_attributes(const char *path, hid_t file, io_checkpoint_t *c) {
+/* The scalar attributes into c (a missing one: -1). */
+static int read_scalars(hid_t file, io_checkpoint_t *c) {
   char *hash = read_string_attr(file, "initial_hash");
   snprintf(c->initial_hash, sizeof c->initial_hash, "%s", hash ? hash : "");
   free(hash);
-  static const char *names[4] = {"step", "bed_steps", "density_deviation", "late_deviation"};
-  if (read_attr(file, names[0], H5T_NATIVE_LONG, &c->step) < 0 ||
-      read_attr(file, names[1], H5T_NATIVE_LONG, &c->bed_steps) < 0 ||
-      read_attr(file, names[2], H5T_NATIVE_DOUBLE, &c->density_deviation) < 0 ||
-      read_attr(file, names[3], H5T_NATIVE_DOUBLE, &c->late_deviation) < 0)
-    return err_set(SALTO_ERR_INPUT, "%s: attributes: one of step, bed_steps, density_deviation, "
-                   "late_deviation is missing or not a number", path);
-  CHECK(check_sum(path, file, "attributes", attributes_checksum(c)));
-  /* Steps go in pairs; the bed's window lies within the run. */
+  return read_attr(file, "step", H5T_NATIVE_LONG, &c->step) < 0 ||
+                 read_attr(file, "bed_steps", H5T_NATIVE_LONG, &c->bed_steps) < 0 ||
+                 read_attr(file, "density_deviation", H5T_NATIVE_DOUBLE,
+                           &c->density_deviation) < 0 ||
+                 read_attr(file, "late_deviation", H5T_NATIVE_DOUBLE, &c->late_deviation) < 0
+             ? -1
+             : 0;
+}
+
+/* What a run can have left in the scalars: steps go in pairs, the bed's
+ * window lies within the run, the deviations are maxima of |rho - 1|. */
+static int check_scalars(const char *path, const io_checkpoint_t *c) {
   if (c->step < 0 || c->step % 2 != 0)
     return err_set(SALTO_ERR_INPUT, "%s: attribute step: %ld is not a count of step pairs (even, "
                    ">= 0)", path, c->step);
@@ -942,13 +927,42 @@ static int read_attributes(const char *path, hid_t file, io_checkpoint_t *c) {
   return SALTO_OK;
 }
 
+/* The attributes: a complete checkpoint of this format, undamaged (checksum),
+ * of this precision and scene (c->fingerprint), its scalars into c. */
+static int check_attributes(const char *path, hid_t file, io_checkpoint_t *c) {
+  long format = 0, complete = 0;
+  if (read_attr(file, "complete", H5T_NATIVE_LONG, &complete) < 0 || complete != 1)
+    return err_set(SALTO_ERR_INPUT, "%s: not a complete salto checkpoint", path);
+  if (read_attr(file, "format", H5T_NATIVE_LONG, &format) < 0 || format != IO_CHECKPOINT_FORMAT)
+    return err_set(SALTO_ERR_INPUT, "%s: checkpoint format %ld, this salto reads format %d", path,
+                   format, IO_CHECKPOINT_FORMAT);
+  char *prec = read_string_attr(file, "precision"), *fp = read_string_attr(file, "fingerprint");
+  int rc = SALTO_OK;
+  if (!prec || !fp || read_scalars(file, c) < 0)
+    rc = err_set(SALTO_ERR_INPUT, "%s: attributes: one of precision, fingerprint, step, "
+                 "bed_steps, density_deviation, late_deviation is missing or of another type",
+                 path);
+  if (!rc)
+    rc = check_sum(path, file, "attributes", attributes_checksum(c, fp, prec));
+  if (!rc && strcmp(prec, LB_PRECISION) != 0)
+    rc = err_set(SALTO_ERR_INPUT, "%s: a %s precision checkpoint, this salto stores %s", path,
+                 prec, LB_PRECISION);
+  else if (!rc && strcmp(fp, c->fingerprint) != 0) {
+    char line[512];
+    first_difference(c->fingerprint, fp, line, sizeof line);
+    rc = other_scene(path, line);
+  }
+  free(prec);
+  free(fp);
+  return rc ? rc : check_scalars(path, c);
+}
+
 /* Collective (every check gives the same outcome on every rank: they read
  * the same metadata, and the populations' checksum is agreed). */
 static int read_checkpoint_file(const char *path, hid_t file, lbm_t *lb, io_checkpoint_t *c,
                                 double *bed, double *outlet) {
   const decomp_t *d = lbm_decomp(lb);
-  CHECK(check_checkpoint(path, file, c));
-  CHECK(read_attributes(path, file, c));
+  CHECK(check_attributes(path, file, c));
   CHECK(read_small(path, file, "initial_totals", c->totals, 6));
   if (!(c->totals[0] > 0 && c->totals[5] > 0))
     return err_set(SALTO_ERR_INPUT, "%s: dataset initial_totals: mass %g and fluid cells %g must "

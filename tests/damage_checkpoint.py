@@ -31,8 +31,10 @@ def attributes_sum(f):
     a = f.attrs
     head = struct.pack("<qqdd", a["step"], a["bed_steps"], a["density_deviation"],
                        a["late_deviation"])
-    initial = a["initial_hash"]
-    return io_hash(head + (initial.encode() if isinstance(initial, str) else bytes(initial)))
+    h = io_hash(head)
+    for v in (a["initial_hash"], a["fingerprint"], a["precision"]):  # each hashed apart
+        h = io_hash(v.encode() if isinstance(v, str) else bytes(v), h)
+    return h
 
 
 def resum(f, name):
