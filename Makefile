@@ -114,6 +114,7 @@ sanitize:
 validate: all venv $(VALIDATE_BIN)
 	BUILD=$(BUILD) tests/validate/coupling_tables.sh
 	SALTO=$(BUILD)/salto tests/validate/drag_curve.sh 16 6 12 8000 20 50 100
+	BUILD=$(BUILD) PYTHON=$(VENV)/bin/python tests/validate/checkpoint_bitflips.sh 300
 
 bench: all $(BUILD)/bench_bandwidth
 	$(MAKE) --no-print-directory PRECISION=single BUILD=$(BUILD)/single all
