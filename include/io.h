@@ -16,6 +16,12 @@ int io_mkdir(const char *dir);
  * into the stream it is given. Not collective: call it on one rank. */
 int io_write_atomic(const char *path, int (*write)(FILE *out, const void *ctx), const void *ctx);
 
+/* HDF5 prints no error stack, for the rest of the process: salto reports the
+ * first failure once, naming the file. It also keeps the library quiet when
+ * it closes at MPI_Finalize, where a damaged file's failed open leaves it
+ * printing "infinite loop closing library". */
+void io_quiet_hdf5(void);
+
 /* Snapshots: the fields over a box of cells, one HDF5 file each, written
  * collectively in a global layout that nothing about the ranks changes.
  *

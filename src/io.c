@@ -56,6 +56,8 @@ int io_write_atomic(const char *path, int (*write)(FILE *out, const void *ctx), 
 
 /* ---- HDF5 ---- */
 
+void io_quiet_hdf5(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+
 #define GO(call)              \
   do {                        \
     if ((rc = (call)) != 0)   \
@@ -987,12 +989,50 @@ static int check_regular(const char *path) {
   return SALTO_OK;
 }
 
+/* Rank 0 alone, without MPI-IO: the file opens, its attributes pass and its
+ * datasets open with the scene's types and shapes. Damaged metadata can make
+ * the ranks of a collective open part ways and wait on each other for ever;
+ * a file that passes here opens collectively as it opened here. */
+static int check_alone(const char *path, const lbm_t *lb, io_checkpoint_t *c, int outlet) {
+  const decomp_t *d = lbm_decomp(lb);
+  const hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0)
+    return err_set(SALTO_ERR_INPUT, "%s: cannot open: missing, truncated or not HDF5", path);
+  hsize_t pops[4] = {LB_Q, (hsize_t)d->n[0], (hsize_t)d->n[1], (hsize_t)d->n[2]};
+  hsize_t totals[1] = {6}, bed[1] = {3 * (hsize_t)d->n[0]};
+  hsize_t out[1] = {5 * (hsize_t)d->n[1] * d->n[2]}, grains[1] = {0};
+  const struct { const char *name; H5T_class_t k; size_t size; int rank; hsize_t *dims; } sets[] = {
+      {"populations", H5T_FLOAT, sizeof(lb_real_t), 4, pops},
+      {"initial_totals", H5T_FLOAT, sizeof(double), 1, totals},
+      {"bed_momentum", H5T_FLOAT, sizeof(double), 1, bed},
+      {"outlet_previous", H5T_FLOAT, sizeof(double), 1, out},
+      {"grains", H5T_INTEGER, 1, 1, grains}};
+  int rc = check_attributes(path, file, c);
+  for (size_t k = 0; k < sizeof sets / sizeof sets[0] && !rc; ++k) {
+    if ((k == 3 && !outlet) || (k == 4 && H5Lexists(file, "grains", H5P_DEFAULT) <= 0))
+      continue;
+    const hid_t dset = open_checked(path, file, sets[k].name, sets[k].k, sets[k].size,
+                                    sets[k].rank, sets[k].dims);
+    if (dset < 0)
+      rc = SALTO_ERR_INPUT;
+    else
+      H5Dclose(dset);
+  }
+  H5Fclose(file);
+  return rc;
+}
+
 int io_checkpoint_read(const char *path, lbm_t *lb, io_checkpoint_t *c, double *bed,
                        double *outlet) {
   const decomp_t *d = lbm_decomp(lb);
   c->grains = NULL;
   c->grains_len = 0;
   CHECK(err_agree(d->comm, check_regular(path)));
+  int alone = SALTO_OK;
+  H5E_BEGIN_TRY {
+    alone = d->rank == 0 ? check_alone(path, lb, c, outlet != NULL) : SALTO_OK;
+  } H5E_END_TRY;
+  CHECK(err_agree(d->comm, alone));
   int rc = SALTO_OK;
   hid_t fapl = -1, file = -1;
   /* HDF5's own stack of errors is silenced: the first failure is reported

@@ -198,6 +198,7 @@ static int info_option(int argc, char **argv, int rank, int *rc) {
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
   err_mpi_fatal();
+  io_quiet_hdf5();
   int rank = 0, rc = SALTO_OK;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   if (info_option(argc, argv, rank, &rc)) {
