@@ -3,7 +3,8 @@
 # tests/test_checkpoint_faults.sh), N times (default 300, seed 1): half of
 # them anywhere (mostly in the populations, most of the file), half outside
 # the populations' data (the metadata, attributes and small datasets), and
-# restarts from each on one rank. Every flip must end either refused (exit 2,
+# restarts from each, every third on 2 ranks (a collective open of damaged
+# metadata once hung there), the others on one. Every flip must end either refused (exit 2,
 # one line naming the checkpoint) or accepted with the result of the
 # undamaged checkpoint (state hash and trajectories bitwise equal: a flip in
 # bytes the reader does not use, such as free space or git_revision). Prints
@@ -24,7 +25,7 @@ $SALTO_MPIRUN --quiet -np 2 "$SALTO" "${G[@]}" output.dir="$WORK/base" >/dev/nul
 cp -r "$WORK/base" "$WORK/ref"
 "$SALTO" --restart "$WORK/ref" "time.duration=0.2 s" >/dev/null 2>&1 || exit 1
 size=$(stat -c %s "$WORK/base/checkpoint.h5")
-refused=0 same=0 wrong=0 other=0
+refused=0 same=0 wrong=0 other=0 k=0
 "$PYTHON" - "$WORK/base/checkpoint.h5" "$N" <<'PY' >"$WORK/bits"
 import random, sys
 import h5py
@@ -44,7 +45,9 @@ while read -r bit; do
   "$PYTHON" -c "
 f = open('$WORK/case/checkpoint.h5', 'r+b'); f.seek($bit // 8); b = f.read(1)[0]
 f.seek($bit // 8); f.write(bytes([b ^ (1 << ($bit % 8))]))"
-  timeout 60 "$SALTO" --restart "$WORK/case" "time.duration=0.2 s" </dev/null >"$WORK/out" 2>"$WORK/err"
+  k=$((k + 1)) launch=()
+  [ $((k % 3)) = 0 ] && launch=($SALTO_MPIRUN --quiet -np 2)
+  timeout 60 "${launch[@]}" "$SALTO" --restart "$WORK/case" "time.duration=0.2 s" </dev/null >"$WORK/out" 2>"$WORK/err"
   rc=$?
   if [ $rc = 2 ] && [ "$(wc -l <"$WORK/err")" = 1 ] && grep -q "^$WORK/case/checkpoint.h5: " "$WORK/err"; then
     refused=$((refused + 1))
@@ -55,7 +58,7 @@ f.seek($bit // 8); f.write(bytes([b ^ (1 << ($bit % 8))]))"
   elif [ $rc = 0 ]; then
     wrong=$((wrong + 1)); echo "bit $bit: accepted with another result"
   else
-    other=$((other + 1)); echo "bit $bit: exit $rc: $(head -3 "$WORK/err")"
+    other=$((other + 1)); echo "bit $bit (flip $k): exit $rc (124: it hung): $(head -3 "$WORK/err" | cut -c1-200)"
   fi
 done <"$WORK/bits"
 echo "$N single-bit flips of a $size-byte checkpoint: $refused refused (exit 2, one line), $same accepted with the undamaged result, $wrong accepted with another, $other otherwise"
