@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "error.h"
 #include "field.h"
@@ -36,7 +37,11 @@ static int read_scene_text(const char *path, char **text, long *len) {
   int rc = SALTO_OK;
   *text = NULL;
   *len = 0;
-  if (rank == 0) {
+  struct stat st;
+  if (rank == 0 && stat(path, &st) == 0 && !S_ISREG(st.st_mode)) /* a folder reads as ENOMEM */
+    rc = err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path,
+                 S_ISDIR(st.st_mode) ? strerror(EISDIR) : "not a regular file (a FIFO, device or socket)");
+  else if (rank == 0) {
     FILE *in = fopen(path, "rb");
     if (!in)
       rc = err_set(SALTO_ERR_INPUT, "%s: cannot read: %s", path, strerror(errno));
@@ -51,11 +56,11 @@ static int read_scene_text(const char *path, char **text, long *len) {
     }
   }
   CHECK(err_agree(MPI_COMM_WORLD, rc));
-  MPI_CHECK(MPI_Bcast(len, 1, MPI_LONG, 0, MPI_COMM_WORLD));
+  MPI_Bcast(len, 1, MPI_LONG, 0, MPI_COMM_WORLD);
   if (rank != 0 && !(*text = malloc((size_t)*len + 1)))
     rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the scene text");
   CHECK(err_agree(MPI_COMM_WORLD, rc));
-  MPI_CHECK(MPI_Bcast(*text, (int)*len, MPI_CHAR, 0, MPI_COMM_WORLD));
+  MPI_Bcast(*text, (int)*len, MPI_CHAR, 0, MPI_COMM_WORLD);
   (*text)[*len] = '\0';
   return SALTO_OK;
 }
@@ -237,6 +242,7 @@ static int info_option(int argc, char **argv, int rank, int *rc) {
 
 int main(int argc, char **argv) {
   MPI_Init(&argc, &argv);
+  err_mpi_fatal();
   io_quiet();
   int rank = 0, rc = SALTO_OK;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);

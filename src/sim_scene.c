@@ -1,11 +1,13 @@
 /* The scene binder: the table of every key salto reads, and the translation of
  * a validated scene into plain options in lattice units. */
+#include <inttypes.h>
 #include <math.h>
 #include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "error.h"
+#include "io.h"
 #include "lattice.h"
 #include "profile.h"
 #include "sim.h"
@@ -185,7 +187,13 @@ static int read_units(const scene_t *s, sim_options_t *o) {
 }
 
 static int read_steps(const scene_t *s, sim_options_t *o) {
-  const double steps = ceil(scene_real(s, "time.duration") / o->units.dt - 1e-9);
+  const double duration = scene_real(s, "time.duration");
+  const double steps = ceil(duration / o->units.dt - 1e-9);
+  /* Rounded up, a duration below one step would run a whole step pair: twice
+   * or more the time asked for, which is a slip of units rather than a wish. */
+  if (duration / o->units.dt < 1.0 - 1e-9)
+    return scene_error(s, "time.duration", "%g s is shorter than one time step (time.dt = %g s)",
+                       duration, o->units.dt);
   if (steps > 1e15)
     return scene_error(s, "time.duration", "gives %.3g steps, too many to count", steps);
   o->steps = even_up((long)steps);
@@ -291,7 +299,8 @@ static int read_bed_file(const scene_t *s, sim_options_t *o, const char *path) {
   const double dx = o->units.dx;
   if (scene_int(s, "bed.layers") > 0)
     return scene_error(s, "bed.file", "give either bed.layers (a packing) or bed.file, not both");
-  CHECK(geometry_read_spheres(path, dx, &o->spheres, &o->nspheres));
+  const geometry_box_t box = box_of(o);
+  CHECK(geometry_read_spheres(path, dx, &box, &o->spheres, &o->nspheres));
   const double invert = o->pipe_diameter > 0 ? 0.5 * (o->n[2] - o->pipe_diameter) : 0.0;
   for (int k = 0; k < o->nspheres; ++k)
     o->bed_top = fmax(o->bed_top, o->spheres[k].c[2] + o->spheres[k].r - invert);
@@ -578,6 +587,35 @@ static int fingerprint(const scene_t *s, char **out) {
   return SALTO_OK;
 }
 
+static const char *const input_keys[3] = {"inlet.profile", "bed.file", "grains.file"};
+
+/* The input file of input_keys[k] the run reads ("none": none); grains.file
+ * only with grains.source = file. */
+static const char *input_file(const scene_t *s, int k) {
+  if (k == 2 && scene_choice(s, "grains.source") != 2)
+    return "none";
+  return scene_string(s, input_keys[k]);
+}
+
+/* Appends to the fingerprint a line `key.content = sum path` per input file,
+ * so that a checkpoint is not continued with a file changed under its name. */
+static int fingerprint_inputs(const scene_t *s, char **fp) {
+  for (int k = 0; k < 3; ++k) {
+    const char *path = input_file(s, k);
+    if (strcmp(path, "none") == 0)
+      continue;
+    uint64_t sum;
+    CHECK(io_file_hash(path, &sum));
+    const size_t had = strlen(*fp), add = strlen(input_keys[k]) + strlen(path) + 40;
+    char *grown = realloc(*fp, had + add);
+    if (!grown)
+      return err_set(SALTO_ERR_SYSTEM, "out of memory for the scene's fingerprint");
+    snprintf(grown + had, add, "%s.content = %016" PRIx64 " %s\n", input_keys[k], sum, path);
+    *fp = grown;
+  }
+  return SALTO_OK;
+}
+
 int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
   memset(o, 0, sizeof *o);
   int rc = read_grid(s, o);
@@ -613,6 +651,8 @@ int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
     rc = resolved_text(s, &o->scene_text, &len);
   if (!rc)
     rc = fingerprint(s, &o->fingerprint);
+  if (!rc)
+    rc = fingerprint_inputs(s, &o->fingerprint);
   if (rc)
     sim_options_free(o);
   return rc;
@@ -620,7 +660,9 @@ int sim_options_from_scene(const scene_t *s, sim_options_t *o) {
 
 void sim_options_free(sim_options_t *o) {
   free(o->grains);
+  free(o->grain_lines);
   o->grains = NULL;
+  o->grain_lines = NULL;
   o->ngrains = 0;
   free(o->spheres);
   free(o->inlet_u);
