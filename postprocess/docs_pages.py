@@ -10,7 +10,8 @@ A page marks a block as
 
 and NAME's generator below writes what lies between, from a committed record:
 docs/bench.json (make bench's build/bench.json, copied), docs/runs/make_run.log
-(the output of `make run`). `make docs` rewrites the blocks; with --check
+(the output of `make run`), docs/runs/table1-coarse.csv (`jobs/sweep.sh report` of
+input/paper/table1-coarse.sweep). `make docs` rewrites the blocks; with --check
 nothing is written and the exit status is 1 if any block differs from what its
 record gives (tests/test_docs.sh), naming the page and block. Standard library
 only.
@@ -18,6 +19,7 @@ only.
     python3 postprocess/docs_pages.py [--check] [--root DIR]
 """
 import argparse
+import csv
 import json
 import pathlib
 import re
@@ -26,8 +28,8 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import bench_table  # noqa: E402
 
-PAGES = ["README.md", "docs/speed.md"]
-BLOCK = re.compile(r"(<!-- generated: ([a-z_]+) -->\n)(.*?)(<!-- end -->)", re.S)
+PAGES = ["README.md", "docs/speed.md", "docs/grains.md"]
+BLOCK = re.compile(r"(<!-- generated: ([a-z0-9_]+) -->\n)(.*?)(<!-- end -->)", re.S)
 
 
 def make_run(root):
@@ -42,12 +44,34 @@ def make_run(root):
     return "```\n" + "\n".join(keep) + "\n```\n"
 
 
+def table1_coarse(root):
+    """The coarse Table 1 sweep: every reading of the hop height beside the measured one."""
+    with open(root / "docs/runs/table1-coarse.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+
+    def mm(v):
+        return f"{float(v):.1f}" if v else "-"
+
+    lines = ["| Q (L/s) | inner bounce (mm) | measured, Table 1 (mm) | rebounds | bed contacts |"
+             " release flight (mm) | after the first contact (mm) | highest (mm) | Shields | wall (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {float(r['q']):.2f} | {mm(r['saltation.hop_height_max_mm'])} |"
+                     f" {mm(r['saltation.table1_mm'])} | {r['saltation.rebounds']} |"
+                     f" {r['saltation.bed_contacts']} | {mm(r['saltation.release_flight_max_mm'])} |"
+                     f" {mm(r['saltation.after_first_contact_max_mm'])} |"
+                     f" {mm(r['saltation.highest_mm'])} | {float(r['conduit.shields']):.3f} |"
+                     f" {float(r['run.wall_seconds']):.0f} |")
+    return "\n".join(lines) + "\n"
+
+
 def bench(root):
     return json.loads((root / "docs/bench.json").read_text())
 
 
 GENERATORS = {
     "make_run": make_run,
+    "table1_coarse": table1_coarse,
     "bandwidth": lambda r: bench_table.bandwidth_line(bench(r)) + "\n",
     "kernels": lambda r: bench_table.kernel_table(bench(r)) + "\n",
     "float32_speedup": lambda r: bench_table.speedup_table(bench(r)) + "\n",
