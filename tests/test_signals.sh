@@ -69,8 +69,10 @@ for sig in TERM INT; do
 done
 
 # A second TERM stops the run at once: with no stability check before the
-# end (diagnostics.check_interval), the first cannot be honoured.
-env --default-signal=INT NP=2 jobs/run.sbatch $S "$WORK/twice" "$LONG" diagnostics.check_interval=4800 \
+# end (diagnostics.check_interval), the first cannot be honoured. The pipe ten
+# times as long, so that the run cannot reach its end, where the first would
+# be, in the second mpirun takes to stop it.
+env --default-signal=INT NP=2 jobs/run.sbatch $S "$WORK/twice" "$LONG" grid.cells_x=230 diagnostics.check_interval=4800 \
   run.progress_interval=200 >"$WORK/twice.log" 2>&1 &
 pid=$!
 started "$WORK/twice.log" $pid || fail "TERM twice: the run did not start"
