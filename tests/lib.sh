@@ -12,6 +12,14 @@ finish() {
   echo "[==========] $(basename "$0"): $npass passed, $nfail failed"
   [ "$nfail" = 0 ]
 }
+# run NAME NP ARGS...: salto on NP ranks (at most 2 minutes), stdout in
+# $WORK/NAME.out, stderr in $WORK/NAME.err, the exit status in $rc.
+run() {
+  local name=$1 np=$2
+  shift 2
+  timeout 120 $SALTO_MPIRUN --quiet -np "$np" "$SALTO" "$@" >"$WORK/$name.out" 2>"$WORK/$name.err"
+  rc=$?
+}
 # Whether two HDF5 files hold the same datasets with bitwise equal values.
 # Attributes are left out: the resolved scene they record names each run's
 # output folder.

@@ -26,12 +26,6 @@ hash() { sed -n 's/.*"state_hash": "\([0-9a-f]*\)".*/\1/p' "$1/summary.json"; }
 # salto's own lines on stderr: Open MPI's ompio adds one of its own per rank
 # that hit the full disk ("mca_fbtl_posix_pwritev: error in writev:...").
 own_lines() { grep -v '^mca_fbtl_posix_pwritev: ' "$1"; }
-run() { # NAME NP ARGS...: a run with stderr in $WORK/NAME.err, its exit status in $rc
-  local name=$1 np=$2
-  shift 2
-  timeout 120 $SALTO_MPIRUN --quiet -np "$np" "$SALTO" "$@" >"$WORK/$name.out" 2>"$WORK/$name.err"
-  rc=$?
-}
 # expect NAME PATTERN DIR: exit 1, no hang, the one line, no .tmp in DIR
 expect_failed() {
   local name=$1 pattern=$2 dir=$3 lines

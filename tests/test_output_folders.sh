@@ -16,12 +16,6 @@ G=tests/scenes/invariance_grains.ini
 DIVERGES=(collision.operator=bgk collision.smagorinsky=0 fluid.viscosity=1e-8 "inlet.flow_rate=0.05 L/s"
   flow.force_unstable=true output.checkpoint_interval=200)
 sums() { (cd "$1" && find . -type f | sort | xargs md5sum); }
-run() { # NAME NP ARGS...: stderr in $WORK/NAME.err, the exit status in $rc
-  local name=$1 np=$2
-  shift 2
-  timeout 120 $SALTO_MPIRUN --quiet -np "$np" "$SALTO" "$@" >"$WORK/$name.out" 2>"$WORK/$name.err"
-  rc=$?
-}
 # refused NAME PATTERN DIR NP ARGS...: exit 2, one line matching PATTERN, DIR unchanged
 refused() {
   local name=$1 pattern=$2 dir=$3 before
