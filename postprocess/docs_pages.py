@@ -11,7 +11,8 @@ A page marks a block as
 and NAME's generator below writes what lies between, from a committed record:
 docs/bench.json (make bench's build/bench.json, copied), docs/runs/make_run.log
 (the output of `make run`), docs/runs/table1-coarse.csv (`jobs/sweep.sh report` of
-input/paper/table1-coarse.sweep). `make docs` rewrites the blocks; with --check
+input/paper/table1-coarse.sweep), docs/runs/release_ensemble.csv (the same of
+input/paper/release_ensemble.sweep). `make docs` rewrites the blocks; with --check
 nothing is written and the exit status is 1 if any block differs from what its
 record gives (tests/test_docs.sh), naming the page and block. Standard library
 only.
@@ -27,6 +28,7 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import bench_table  # noqa: E402
+import ensemble  # noqa: E402
 
 PAGES = ["README.md", "docs/speed.md", "docs/grains.md"]
 BLOCK = re.compile(r"(<!-- generated: ([a-z0-9_]+) -->\n)(.*?)(<!-- end -->)", re.S)
@@ -72,6 +74,8 @@ def bench(root):
 GENERATORS = {
     "make_run": make_run,
     "table1_coarse": table1_coarse,
+    "release_ensemble": lambda r: ensemble.table(ensemble.read_rows(r / "docs/runs/release_ensemble.csv"),
+                                                 ensemble.read_table1()),
     "bandwidth": lambda r: bench_table.bandwidth_line(bench(r)) + "\n",
     "kernels": lambda r: bench_table.kernel_table(bench(r)) + "\n",
     "float32_speedup": lambda r: bench_table.speedup_table(bench(r)) + "\n",
