@@ -51,13 +51,11 @@ def scene_table(bench):
 def bandwidth_line(bench):
     """One sentence: the probe's in-place roofline on 1 and 2 ranks."""
     bw = {b["ranks"]: b for b in bench["bandwidth"]}
-    def roof(b):
-        return b.get("inplace_roofline", b["update19"])
     return (f"The roofline: the faster of the probe's two 19-stream in-place updates, "
-            f"{roof(bw[1]):.1f} GB/s on 1 rank and {roof(bw[2]):.1f} GB/s on 2 "
+            f"{bw[1]['inplace_roofline']:.1f} GB/s on 1 rank and {bw[2]['inplace_roofline']:.1f} GB/s on 2 "
             f"(all 19 streams in one loop: {bw[1]['update19']:.1f} and {bw[2]['update19']:.1f}; "
-            f"one stream at a time: {bw[1].get('update1x19', float('nan')):.1f} and "
-            f"{bw[2].get('update1x19', float('nan')):.1f}). Features a scene lacks cost it "
+            f"one stream at a time: {bw[1]['update1x19']:.1f} and "
+            f"{bw[2]['update1x19']:.1f}). Features a scene lacks cost it "
             f"{bench['absent_features_share']:.1e} of its step.")
 
 
