@@ -72,6 +72,69 @@ static void test_momentum(void **state) {
     check_momentum(&cases[k]);
 }
 
+/* Many grains colliding in a fully periodic box without gravity (issue 18):
+ * a pair head-on across the slab face x = 30 of 2 ranks, a pair across the
+ * periodic seam, a chain of three and an oblique pair (friction turns
+ * them). Every contact, with impulses or with linear springs, gives the two
+ * grains opposite impulses, and the fluid's exchange is exact, so the
+ * momentum of the fluid plus the grains stays what it was. */
+static void check_momentum_many(grain_contact_model_t model) {
+  const int periodic[3] = {1, 1, 1};
+  const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.7};
+  box_t b;
+  box_open(&b, 60, 20, 20, periodic, &cp, NULL, NULL);
+  const double at[][6] = {/* x, y, z, vx, vy, vz */
+                          {26.0, 10, 10, 0.05, 0, 0},    {33.6, 10, 10, -0.05, 0, 0},
+                          {56.2, 10, 10, 0.04, 0, 0},    {3.8, 10, 10, -0.04, 0.01, 0},
+                          {10.0, 5, 15, 0.06, 0, 0},     {17.0, 5, 15, 0, 0, 0},
+                          {24.0, 5, 15, -0.02, 0, 0.01}, {40.0, 15, 5, 0.05, 0, 0},
+                          {47.0, 13.5, 5, -0.03, 0, 0}};
+  enum { N = sizeof at / sizeof *at };
+  coupling_grain_t g[N];
+  for (int k = 0; k < N; ++k)
+    g[k] = (coupling_grain_t){.g = {.id = k, .radius = 3.2, .density = 2.5,
+                                    .x = {at[k][0], at[k][1], at[k][2]},
+                                    .v = {at[k][3], at[k][4], at[k][5]}}};
+  const probe_coupling_t pc = {COUPLING_LADD, REFILL_GRAD, 1, 2, EXCHANGE_STANDARD, 0};
+  coupling_options_t o = probe_options(&pc, MOTION_FREE, 1.0);
+  o.mech.contact_model = model;
+  o.mech.contact_time = 8.0;
+  o.world.period_x = 60.0;
+  coupling_t *c = NULL;
+  assert_int_equal(coupling_create(b.lb, &o, g, N, 0, &c), SALTO_OK);
+  double p0[3], p[3], worst = 0.0;
+  assert_int_equal(coupling_momentum(c, p0), SALTO_OK);
+  for (int a = 0; a < 3; ++a)
+    p0[a] += fluid_momentum(b.lb, a);
+  const double scale = grain_mass(&g[0].g) * 0.05;
+  int partners = 0; /* grain-grain contacts logged, each once from either grain */
+  for (int pair = 0; pair < 150; ++pair) {
+    assert_int_equal(coupled_step_pair(b.lb, c), SALTO_OK);
+    assert_int_equal(coupling_momentum(c, p), SALTO_OK);
+    for (int a = 0; a < 3; ++a)
+      worst = fmax(worst, fabs(p[a] + fluid_momentum(b.lb, a) - p0[a]) / scale);
+    int nc;
+    const coupling_contact_t *log = coupling_contacts(c, &nc);
+    for (int k = 0; k < nc; ++k)
+      partners += log[k].c.partner_kind == GRAIN_PARTNER_GRAIN;
+    coupling_clear_contacts(c);
+  }
+  MPI_Bcast(&partners, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  mpi_test_print("%d grains in a periodic box, %s contacts: %d grain-grain contact records, "
+                 "momentum drift %.2e of one grain's\n", N,
+                 model == GRAIN_CONTACT_IMPULSE ? "impulse" : "linear spring", partners, worst);
+  assert_all_true(partners >= 8); /* the pairs, the seam's and the chain's at least */
+  assert_all_true(worst < 1e-9);
+  coupling_free(&c);
+  box_close(&b);
+}
+
+static void test_momentum_many(void **state) {
+  (void)state;
+  check_momentum_many(GRAIN_CONTACT_IMPULSE);
+  check_momentum_many(GRAIN_CONTACT_LINEAR);
+}
+
 static probe_coupling_t scheme(coupling_bounce_t bounce) {
   return (probe_coupling_t){bounce, REFILL_GRAD, 1, 2, EXCHANGE_STANDARD, 0};
 }
@@ -191,6 +254,7 @@ static void test_stokes_drag(void **state) {
 
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_momentum),
+    cmocka_unit_test(test_momentum_many),
     cmocka_unit_test(test_couette),
     cmocka_unit_test(test_drag_jitter),
     cmocka_unit_test(test_added_mass),
