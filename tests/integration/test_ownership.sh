@@ -15,6 +15,8 @@
 #           each through a checkpoint onto another rank count (2 to 3, 4 to 1);
 #  - wide:  the 20 grains of many four times along a box four times as long
 #           (once per slab of 4 ranks);
+#  - hundred: the 20 grains of many five times along a box five times as
+#           long, 100 grains;
 # the state hash and the trajectories (contacts included) are bitwise those
 # of 1 rank; the grains change owners; each contact cluster is stepped once,
 # by the owner of its lowest-id grain, not by the root; a contact across a
@@ -59,6 +61,10 @@ cases="$cases many-soft:ownership_many:grains.contact_model=linear"
 cases="$cases pile:ownership_pile pile-soft:ownership_pile:grains.contact_model=linear"
 cases="$cases chain:ownership_pile:grains.file=tests/scenes/ownership_chain.csv"
 cases="$cases wide:ownership_many:grid.cells_x=96,grains.file=tests/scenes/ownership_wide.csv"
+# hundred: the 20 grains of many five times along a box five times as long.
+awk -F, 'NR == 1 { print; next } { for (k = 0; k < 5; ++k) { $1 += 0; printf "%g", $1 + 24 * k
+  for (i = 2; i <= NF; ++i) printf ",%s", $i; print "" } }' tests/scenes/ownership_many.csv >"$WORK/hundred.csv"
+cases="$cases hundred:ownership_many:grid.cells_x=120,grains.file=$WORK/hundred.csv"
 for c in $cases; do
   IFS=: read -r name scene extra <<<"$c"
   for np in 1 2 3 4; do
