@@ -150,6 +150,11 @@ double coupling_ringing(const coupling_t *c, int k);
 const coupling_contact_t *coupling_contacts(const coupling_t *c, int *n);
 void coupling_clear_contacts(coupling_t *c);
 
+/* qsort's order of the contact log, total: by step, grain, partner, then
+ * every other field, so that the log's order never depends on the order the
+ * ranks' entries arrive in. */
+int coupling_contact_order(const void *a, const void *b);
+
 /* Collective: the momentum of the grains (m v, at the half step) plus what
  * the fluid has handed them that their next kick will add. With the fluid's
  * momentum it is conserved exactly where no other force acts (with the

@@ -752,7 +752,25 @@ static int spring_order(const void *pa, const void *pb) {
   return (x->partner > y->partner) - (x->partner < y->partner);
 }
 
-static int contact_order(const void *pa, const void *pb) {
+/* A total order on doubles: by value, then by their bits (-0 before +0, NaNs
+ * ordered), so that no two different entries compare equal. */
+static int double_order(double x, double y) {
+  if (x != y && !isnan(x) && !isnan(y))
+    return x < y ? -1 : 1;
+  uint64_t bx, by;
+  memcpy(&bx, &x, sizeof bx);
+  memcpy(&by, &y, sizeof by);
+  return (bx > by) - (bx < by);
+}
+
+static int doubles_order(const double *x, const double *y, int n) {
+  int o = 0;
+  for (int a = 0; !o && a < n; ++a)
+    o = double_order(x[a], y[a]);
+  return o;
+}
+
+int coupling_contact_order(const void *pa, const void *pb) {
   const coupling_contact_t *x = pa, *y = pb;
   if (x->step != y->step)
     return x->step < y->step ? -1 : 1;
@@ -760,7 +778,23 @@ static int contact_order(const void *pa, const void *pb) {
     return x->c.grain_id < y->c.grain_id ? -1 : 1;
   if (x->c.partner_kind != y->c.partner_kind)
     return x->c.partner_kind < y->c.partner_kind ? -1 : 1;
-  return (x->c.partner > y->c.partner) - (x->c.partner < y->c.partner);
+  if (x->c.partner != y->c.partner)
+    return x->c.partner < y->c.partner ? -1 : 1;
+  if (x->c.resting != y->c.resting)
+    return x->c.resting < y->c.resting ? -1 : 1;
+  /* Entries equal in every field are the same bytes in the log, in either order. */
+  int o = doubles_order(x->c.normal, y->c.normal, 3);
+  if (!o)
+    o = doubles_order(x->c.impulse, y->c.impulse, 3);
+  if (!o)
+    o = doubles_order(x->c.v_before, y->c.v_before, 3);
+  if (!o)
+    o = doubles_order(x->c.v_after, y->c.v_after, 3);
+  if (!o)
+    o = doubles_order(x->c.w_before, y->c.w_before, 3);
+  if (!o)
+    o = doubles_order(x->c.w_after, y->c.w_after, 3);
+  return o;
 }
 
 static int springs_append(grain_history_t *h, const grain_spring_t *s, int n) {
@@ -1358,7 +1392,7 @@ static int gather_owned(coupling_t *c) {
       c->log[c->nlog - 1].step = ct.step;
     }
   if (!rc && c->rank == 0 && c->nlog > 1)
-    qsort(c->log, (size_t)c->nlog, sizeof *c->log, contact_order);
+    qsort(c->log, (size_t)c->nlog, sizeof *c->log, coupling_contact_order);
   free(all);
   free(mine);
   free(counts);

@@ -5,6 +5,7 @@
  * jitter of a translating sphere's drag, the added mass at three radii. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "coupling_probes.h"
 
@@ -189,6 +190,33 @@ static void test_stokes_drag(void **state) {
   assert_all_true(fabs(ratio - 1) < 0.05);
 }
 
+/* The contact log's order is total: entries of one step, grain and partner
+ * that differ elsewhere (resting, the impulse, -0 and +0 in the normal) sort
+ * the same from any order of arrival, so the log is the same on any number
+ * of ranks. */
+static void test_contact_order(void **state) {
+  (void)state;
+  enum { N = 5 };
+  coupling_contact_t e[N];
+  memset(e, 0, sizeof e);
+  for (int k = 0; k < N; ++k)
+    e[k] = (coupling_contact_t){.step = 40, .c = {.grain_id = 3, .partner_kind =
+                                                  GRAIN_PARTNER_GRAIN, .partner = 5}};
+  e[1].c.resting = 1;
+  e[2].c.impulse[2] = 1e-3;
+  e[3].c.impulse[2] = 2e-3;
+  e[4].c.normal[0] = -0.0;
+  for (int j = 0; j < N; ++j)
+    for (int k = 0; k < N; ++k)
+      assert_int_equal(coupling_contact_order(&e[j], &e[k]) == 0, j == k);
+  coupling_contact_t fwd[N], back[N];
+  for (int k = 0; k < N; ++k)
+    fwd[k] = e[k], back[k] = e[N - 1 - k];
+  qsort(fwd, N, sizeof *fwd, coupling_contact_order);
+  qsort(back, N, sizeof *back, coupling_contact_order);
+  assert_memory_equal(fwd, back, sizeof fwd);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_momentum),
     cmocka_unit_test(test_couette),
@@ -196,6 +224,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_added_mass),
     cmocka_unit_test(test_stokes_drag),
     cmocka_unit_test(test_drag_tau),
+    cmocka_unit_test(test_contact_order),
 };
 
 MPI_TEST_MAIN("coupling", tests)
