@@ -74,6 +74,7 @@ struct coupling_s {
   grain_t *g;              /* owned: the current states */
   int *status;             /* owned: GRAIN_* */
   int *entering;           /* owned: released in this step (its volume's fluid is not its momentum) */
+  unsigned char *held;     /* owned scratch: due grains held back, their place taken (release) */
   grain_t *moving;         /* owned: scratch for grain_step */
   /* Ownership (see "ownership" below): this rank's role for each grain
    * (ROLE_*), each grain's owner as the root last heard (root), its contact
@@ -1417,35 +1418,63 @@ static int move_grains(coupling_t *c) {
   return gather_owned(c);
 }
 
-/* Whether grain k's release place is taken by a moving grain (within the
- * contact distance): decided on the root, which holds every moving grain's
- * state after gather_owned, so that every rank holds back the same grains. A
- * grain held back is tried again at the next update. */
-static int place_taken(const coupling_t *c, int k) {
-  int taken = 0;
+/* A waiting grain whose time has come, and one of them that waits for room. */
+static int due(const coupling_t *c, int k) {
+  return c->status[k] == GRAIN_WAITING && c->all[k].release_step <= c->step;
+}
+
+static int due_for_room(const coupling_t *c, int k) { return due(c, k) && c->all[k].wait_for_room; }
+
+/* Whether grain k's release place is within the contact distance of grain j's centre. */
+static int place_reaches(const coupling_t *c, int k, const grain_t *j) {
   const grain_t *g = &c->all[k].g;
-  for (int j = 0; c->rank == 0 && !taken && j < c->n; ++j) {
-    if (c->status[j] != GRAIN_MOVING)
-      continue;
-    double d2 = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      const double s = separation(c->d, a, g->x[a], c->g[j].x[a]);
-      d2 += s * s;
-    }
-    const double reach = g->radius + c->g[j].radius + c->o.world.gap;
-    taken = d2 < reach * reach;
+  double d2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double s = separation(c->d, a, g->x[a], j->x[a]);
+    d2 += s * s;
   }
-  MPI_Bcast(&taken, 1, MPI_INT, 0, c->d->comm);
-  return taken;
+  const double reach = g->radius + j->radius + c->o.world.gap;
+  return d2 < reach * reach;
+}
+
+/* Root only: held[k] for each grain due for room, in the order of k: a moving
+ * grain takes its place, the due grains before it that enter in this update
+ * among them. */
+static void find_held(const coupling_t *c, unsigned char *held) {
+  for (int k = 0; k < c->n; ++k) {
+    if (!due_for_room(c, k))
+      continue;
+    for (int j = 0; !held[k] && j < c->n; ++j)
+      if (c->status[j] == GRAIN_MOVING)
+        held[k] = place_reaches(c, k, &c->g[j]);
+      else if (j < k && due(c, j) && !held[j])
+        held[k] = place_reaches(c, k, &c->all[j].g);
+  }
+}
+
+/* Collective: c->held, the due grains held back, decided on the root, which
+ * holds every moving grain's state after gather_owned, so that every rank
+ * holds back the same grains: one broadcast for all of them, none when none
+ * waits for room. A grain held back is tried again at the next update. */
+static void hold_back(coupling_t *c) {
+  memset(c->held, 0, (size_t)c->n * sizeof *c->held);
+  int waiting = 0;
+  for (int k = 0; !waiting && k < c->n; ++k)
+    waiting = due_for_room(c, k);
+  if (!waiting)
+    return;
+  if (c->rank == 0)
+    find_held(c, c->held);
+  MPI_Bcast(c->held, c->n, MPI_UNSIGNED_CHAR, 0, c->d->comm);
 }
 
 /* Grains whose time has come (and, from a source, whose place is clear) enter the flow, their
  * velocities moved back half a step for the leap-frog; every rank takes its
  * role for them. */
 static void release(coupling_t *c) {
+  hold_back(c);
   for (int k = 0; k < c->n; ++k)
-    if (c->status[k] == GRAIN_WAITING && c->all[k].release_step <= c->step &&
-        !(c->all[k].wait_for_room && place_taken(c, k))) {
+    if (due(c, k) && !c->held[k]) {
       c->status[k] = GRAIN_MOVING;
       c->entering[k] = 1;
       c->g[k] = c->all[k].g;
@@ -1513,6 +1542,7 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->g = calloc(un, sizeof *c->g);
   c->status = calloc(un, sizeof *c->status);
   c->entering = calloc(un, sizeof *c->entering);
+  c->held = calloc(un, sizeof *c->held);
   c->moving = malloc(un * sizeof *c->moving);
   c->acc = calloc(2 * ACC * un, sizeof *c->acc);
   c->cover = c->acc ? c->acc + ACC * un : NULL;
@@ -1523,7 +1553,7 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->changes = malloc(un * sizeof *c->changes);
   for (int k = 0; c->changes && k < n; ++k)
     c->changes[k] = -1; /* no force yet to compare with */
-  int rc = c->all && c->g && c->status && c->entering && c->moving && c->acc && c->sum &&
+  int rc = c->all && c->g && c->status && c->entering && c->held && c->moving && c->acc && c->sum &&
                    c->reservoir && c->last_force && c->ringing && c->changes && c->slab_x0 &&
                    c->slab_nx && c->role && c->owner && c->cluster && c->stepper
                ? SALTO_OK
@@ -1557,6 +1587,7 @@ void coupling_free(coupling_t **c) {
   free(p->g);
   free(p->status);
   free(p->entering);
+  free(p->held);
   free(p->moving);
   free(p->slab_x0);
   free(p->slab_nx);
