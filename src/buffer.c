@@ -1,5 +1,6 @@
 #include "buffer.h"
 
+#include <limits.h>
 #include <stdint.h>
 #include <stdlib.h>
 
@@ -17,4 +18,20 @@ int buffer_grow(void **p, size_t *cap, size_t need, size_t size, const char *wha
   *p = q;
   *cap = c;
   return SALTO_OK;
+}
+
+int buffer_byte_count(size_t n, size_t size, const char *what, int *bytes) {
+  if (size > 0 && n > (size_t)INT_MAX / size)
+    return err_set(SALTO_ERR_SYSTEM, "%zu elements of %zu bytes for %s: more than MPI's count "
+                   "of %d bytes in one message", n, size, what, INT_MAX);
+  *bytes = (int)(n * size);
+  return SALTO_OK;
+}
+
+void buffer_bcast(void *p, size_t bytes, size_t chunk, int root, MPI_Comm comm) {
+  unsigned char *at = p;
+  for (size_t done = 0; done < bytes; done += chunk) {
+    const size_t piece = bytes - done < chunk ? bytes - done : chunk;
+    MPI_Bcast(at + done, (int)piece, MPI_BYTE, root, comm);
+  }
 }

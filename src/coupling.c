@@ -36,6 +36,7 @@
 #include "coupling.h"
 
 #include <assert.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -841,21 +842,27 @@ static int springs_copy(grain_history_t *to, const grain_history_t *from, long i
   return n > 0 ? springs_append(to, from->s + first, n) : SALTO_OK; /* from->s: NULL when empty */
 }
 
-/* Collective: every rank's bytes to the root, in rank order (*out, root:
- * malloc'd, counts[r] bytes from rank r; elsewhere NULL). */
-static int gather_bytes(const coupling_t *c, const void *mine, int bytes, unsigned char **out,
-                        int *counts) {
+/* Collective: every rank's n elements of size bytes to the root, in rank
+ * order (*out, root: malloc'd, counts[r] bytes from rank r; elsewhere NULL);
+ * SALTO_ERR_SYSTEM where they pass MPI's int count of bytes. */
+static int gather_bytes(const coupling_t *c, const void *mine, size_t n, size_t size,
+                        unsigned char **out, int *counts) {
+  int bytes = 0;
+  *out = NULL;
+  CHECK(err_agree(c->d->comm, buffer_byte_count(n, size, "the grains' exchange", &bytes)));
   MPI_Gather(&bytes, 1, MPI_INT, counts, 1, MPI_INT, 0, c->d->comm);
   int *displs = NULL;
   long total = 0;
   int rc = SALTO_OK;
-  *out = NULL;
   if (c->rank == 0) {
     displs = malloc((size_t)c->size * sizeof *displs);
     for (int r = 0; displs && r < c->size; ++r)
-      displs[r] = (int)total, total += counts[r];
-    *out = displs && total <= INT32_MAX ? malloc(total ? (size_t)total : 1) : NULL;
-    if (!*out)
+      displs[r] = total <= INT_MAX ? (int)total : 0, total += counts[r];
+    if (total > INT_MAX)
+      rc = err_set(SALTO_ERR_SYSTEM, "the grains' exchange of %ld bytes: more than MPI's count "
+                   "of %d bytes in one message", total, INT_MAX);
+    *out = displs && !rc ? malloc(total ? (size_t)total : 1) : NULL;
+    if (!rc && !*out)
       rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the grains' exchange");
   }
   rc = err_agree(c->d->comm, rc);
@@ -1369,7 +1376,7 @@ static int gather_owned(coupling_t *c) {
     if (c->role[k] == ROLE_OWNED)
       mine[m++] = (grain_msg_t){.g = c->g[k], .status = c->status[k], .owned = 1};
   if (!rc)
-    rc = gather_bytes(c, mine, m * (int)sizeof *mine, &all, counts);
+    rc = gather_bytes(c, mine, (size_t)m, sizeof *mine, &all, counts);
   for (int r = 0, at = 0; !rc && c->rank == 0 && r < c->size; ++r)
     for (int q = 0; q < counts[r] / (int)sizeof *mine; ++q, at += (int)sizeof *mine) {
       grain_msg_t g;
@@ -1382,7 +1389,7 @@ static int gather_owned(coupling_t *c) {
   free(all), all = NULL;
   const int mylog = c->rank == 0 ? 0 : c->nlog;
   if (!rc)
-    rc = gather_bytes(c, c->log, mylog * (int)sizeof *c->log, &all, counts);
+    rc = gather_bytes(c, c->log, (size_t)mylog, sizeof *c->log, &all, counts);
   if (!rc && c->rank != 0)
     c->nlog = 0;
   for (int r = 1, at = 0; !rc && c->rank == 0 && r < c->size; ++r) /* the root's is there */
@@ -1663,7 +1670,8 @@ int coupling_history(coupling_t *c, const grain_history_t **h) {
   int rc = err_agree(c->d->comm, counts ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory"));
   unsigned char *all = NULL;
   if (!rc)
-    rc = gather_bytes(c, c->history.s, c->history.n * (int)sizeof *c->history.s, &all, counts);
+    rc = gather_bytes(c, c->history.s, (size_t)c->history.n, sizeof *c->history.s, &all,
+                      counts);
   c->gathered.n = 0;
   long total = 0;
   for (int r = 0; !rc && c->rank == 0 && r < c->size; ++r)
@@ -1679,7 +1687,7 @@ int coupling_history(coupling_t *c, const grain_history_t **h) {
 }
 
 int coupling_share_grains(coupling_t *c) {
-  MPI_Bcast(c->g, (int)(c->n * sizeof *c->g), MPI_BYTE, 0, c->d->comm);
+  buffer_bcast(c->g, (size_t)c->n * sizeof *c->g, BUFFER_BCAST_CHUNK, 0, c->d->comm);
   MPI_Bcast(c->status, c->n, MPI_INT, 0, c->d->comm);
   return SALTO_OK;
 }

@@ -299,7 +299,7 @@ int trajectory_record(trajectory_t *t, coupling_t *c, long step, int sample) {
     if (t->rank != 0)
       contacts = t->log;
     /* The root's log is only sent from. */
-    MPI_Bcast((void *)contacts, nc * (int)sizeof *contacts, MPI_BYTE, 0, t->comm);
+    buffer_bcast((void *)contacts, (size_t)nc * sizeof *contacts, BUFFER_BCAST_CHUNK, 0, t->comm);
   }
   for (int k = 0; k < t->n; ++k)
     t->held[k] = holds(t, c, k, status);
