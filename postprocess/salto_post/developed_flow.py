@@ -80,7 +80,7 @@ def analyse(folder, args):
         "bed_shear": c["bed_shear_stress"], "u_star_bed": c["friction_velocity"],
         "bed_shear_error": c.get("bed_shear_standard_error"),
         "bed_shear_batch_correlation": c.get("bed_shear_batch_correlation"),
-        "bed_shear_blocking": blocking(c.get("bed_shear_batches")),
+        "bed_shear_blocking": blocking(c.get("bed_shear_batches"), batch_lengths(c, run.get("time"))),
         "shields": c["shields"],
         "mean_density_deviation": c["mean_density_deviation_second_half"],
         "averaged_from": after, "profile_source": source, "samples": samples,
@@ -91,24 +91,50 @@ def analyse(folder, args):
     }
 
 
-def blocking(batches, fewest=6):
+def batch_lengths(conduit, end):
+    """The seconds of each batch mean of conduit's bed_shear_batches that is
+    there, for a run that ended at end (s): salto splits the averaging window,
+    from bed_average_from, into batches of bed_shear_batch_seconds in whole
+    check intervals, the last holding what is left (src/sim.c,
+    bed_batch_steps), so only the last can be shorter. None where the
+    record lacks the window or the batches' length."""
+    used = sum(b is not None for b in conduit.get("bed_shear_batches") or [])
+    full, start = conduit.get("bed_shear_batch_seconds"), conduit.get("bed_average_from")
+    if not used or full is None or start is None or end is None:
+        return None
+    last = min(full, end - start - (used - 1) * full)
+    return [full] * (used - 1) + [last]
+
+
+def blocking(batches, lengths=None, fewest=6):
     """The standard error of the mean of the batch means, and again of blocks
     of 2, 4, ... consecutive batches while fewest or more blocks remain
     (Flyvbjerg and Petersen 1989): batches shorter than the flow's memory are
     correlated and understate the error, which grows with the block until
-    the blocks are independent. A list of {batches per block, blocks, error,
-    lag-1 correlation of the blocks}; empty without batches."""
+    the blocks are independent. lengths (one per batch mean there, see
+    batch_lengths; None: all equal) weight the means and the blocks, so that
+    a short last batch counts for its length, as in salto's own standard
+    error; an odd batch or block left at the end of a level is left out of
+    the next. A list of {batches per block, blocks, error, lag-1 correlation
+    of the blocks}; empty without batches."""
     values = [b for b in batches or [] if b is not None]
+    weights = list(lengths) if lengths is not None else [1.0] * len(values)
+    if len(weights) != len(values):
+        raise ValueError(f"{len(weights)} batch lengths for {len(values)} batch means")
     rows, size = [], 1
     while len(values) >= fewest:
-        n = len(values)
-        mean = sum(values) / n
+        n, total = len(values), sum(weights)
+        mean = sum(w * v for w, v in zip(weights, values)) / total
         dev = [v - mean for v in values]
         square = sum(d * d for d in dev)
+        spread = sum((w / total * d) ** 2 for w, d in zip(weights, dev))
         rows.append({"batches_per_block": size, "blocks": n,
-                     "error": (square / (n - 1) / n) ** 0.5,
+                     "error": (spread * n / (n - 1)) ** 0.5,
                      "lag1": sum(a * b for a, b in zip(dev, dev[1:])) / square if square else 0.0})
-        values = [(values[2 * k] + values[2 * k + 1]) / 2 for k in range(n // 2)]
+        pairs = [(2 * k, 2 * k + 1) for k in range(n // 2)]
+        values = [(weights[a] * values[a] + weights[b] * values[b]) / (weights[a] + weights[b])
+                  for a, b in pairs]
+        weights = [weights[a] + weights[b] for a, b in pairs]
         size *= 2
     return rows
 

@@ -61,3 +61,29 @@ def test_blocking_finds_the_error_of_correlated_batches():
     assert abs(rows[1]["error"] - independent) < 1e-12
     assert rows[0]["error"] < 0.8 * independent and rows[0]["lag1"] > 0.4
     assert developed_flow.blocking([None, 1.0, 2.0]) == []
+
+
+def test_blocking_weights_a_short_last_batch():
+    """Seven batches of 1 Pa and a last of 5 Pa a hundredth as long (the
+    window does not split evenly): weighted by length the last barely moves
+    the mean, and the error is that of salto's weighted batch means; equal
+    lengths give the plain batch means' error."""
+    batches = [1.0, 1.2, 0.8, 1.1, 0.9, 1.0, 1.0, 5.0]
+    lengths = [0.1] * 7 + [0.001]
+    conduit = {"bed_shear_batches": batches + [None] * 24, "bed_shear_batch_seconds": 0.1,
+               "bed_average_from": 1.5}
+    assert developed_flow.batch_lengths(conduit, 2.201) == pytest.approx(lengths)
+    assert developed_flow.batch_lengths({"bed_shear_batches": batches}, 2.201) is None
+    rows = developed_flow.blocking(batches, lengths)
+    assert [r["blocks"] for r in rows] == [8]
+    total = sum(lengths)
+    mean = sum(w * v for w, v in zip(lengths, batches)) / total
+    assert mean == pytest.approx(1.0057, abs=1e-4)
+    weighted = (sum((w / total * (v - mean)) ** 2 for w, v in zip(lengths, batches)) * 8 / 7) ** 0.5
+    assert rows[0]["error"] == pytest.approx(weighted, rel=1e-12)
+    assert rows[0]["error"] < 0.05
+    plain = developed_flow.blocking(batches)[0]["error"]
+    assert plain > 0.4
+    assert developed_flow.blocking(batches, [0.1] * 8)[0]["error"] == pytest.approx(plain, rel=1e-12)
+    with pytest.raises(ValueError, match="7 batch lengths for 8"):
+        developed_flow.blocking(batches, lengths[:7])
