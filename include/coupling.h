@@ -84,12 +84,19 @@ typedef struct {
                             leaves the run (it reached an open end of the box) */
 } coupling_options_t;
 
+/* The places a grain source's grain is tried at in turn: g.x, then the next ones. */
+enum { COUPLING_PLACES = 8 };
+
 /* A grain and when it enters the flow. */
 typedef struct {
   grain_t g;        /* v, w at the release */
   long release_step;
   int wait_for_room; /* a grain source's: its release waits while a moving grain takes its
                         place (a scene's listed grain enters when its time comes) */
+  /* wait_for_room: every patience_steps after release_step (0: never) the place it waits
+   * for moves on to the next of next_places, and after the last back to g.x. */
+  long patience_steps;
+  double next_places[COUPLING_PLACES - 1][3];
 } coupling_grain_t;
 
 enum { GRAIN_WAITING = 0, GRAIN_MOVING = 1, GRAIN_GONE = 2 };

@@ -1432,15 +1432,27 @@ static int due(const coupling_t *c, int k) {
 
 static int due_for_room(const coupling_t *c, int k) { return due(c, k) && c->all[k].wait_for_room; }
 
-/* Whether grain k's release place is within the contact distance of grain j's centre. */
-static int place_reaches(const coupling_t *c, int k, const grain_t *j) {
-  const grain_t *g = &c->all[k].g;
+/* Where grain k is released now: a source's grain's place moves on each
+ * patience_steps after its time (coupling_grain_t), a function of the step
+ * alone, so that every rank and a restarted run find the same. */
+static const double *release_place(const coupling_t *c, int k) {
+  const coupling_grain_t *a = &c->all[k];
+  if (!a->wait_for_room || a->patience_steps <= 0 || c->step < a->release_step)
+    return a->g.x;
+  const long turn = (c->step - a->release_step) / a->patience_steps % COUPLING_PLACES;
+  return turn == 0 ? a->g.x : a->next_places[turn - 1];
+}
+
+/* Whether grain k's release place is within the contact distance of a grain
+ * of radius r centred at x. */
+static int place_reaches(const coupling_t *c, int k, const double x[3], double r) {
+  const double *p = release_place(c, k);
   double d2 = 0.0;
   for (int a = 0; a < 3; ++a) {
-    const double s = separation(c->d, a, g->x[a], j->x[a]);
+    const double s = separation(c->d, a, p[a], x[a]);
     d2 += s * s;
   }
-  const double reach = g->radius + j->radius + c->o.world.gap;
+  const double reach = c->all[k].g.radius + r + c->o.world.gap;
   return d2 < reach * reach;
 }
 
@@ -1453,9 +1465,9 @@ static void find_held(const coupling_t *c, unsigned char *held) {
       continue;
     for (int j = 0; !held[k] && j < c->n; ++j)
       if (c->status[j] == GRAIN_MOVING)
-        held[k] = place_reaches(c, k, &c->g[j]);
+        held[k] = place_reaches(c, k, c->g[j].x, c->g[j].radius);
       else if (j < k && due(c, j) && !held[j])
-        held[k] = place_reaches(c, k, &c->all[j].g);
+        held[k] = place_reaches(c, k, release_place(c, j), c->all[j].g.radius);
   }
 }
 
@@ -1485,6 +1497,7 @@ static void release(coupling_t *c) {
       c->status[k] = GRAIN_MOVING;
       c->entering[k] = 1;
       c->g[k] = c->all[k].g;
+      memcpy(c->g[k].x, release_place(c, k), sizeof c->g[k].x);
       memset(c->g[k].f, 0, sizeof c->g[k].f);
       memset(c->g[k].t, 0, sizeof c->g[k].t);
       if (c->o.motion == MOTION_FIXED) {

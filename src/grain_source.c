@@ -7,7 +7,11 @@
  * and the box's closed sides: every rank draws the same places, whatever
  * their number. Where the other grains will be at its time is not known
  * here; the coupling holds back a release whose place a moving grain takes
- * (coupling.c, release) until it is clear. */
+ * (coupling.c, release) until it is clear, and every grains.source_patience
+ * moves it on to the next of its COUPLING_PLACES places: those after the
+ * first are drawn from the same generator once every grain has its first
+ * (so a run in which no grain waits that long is the one before there were
+ * more places). */
 #include <gsl/gsl_rng.h>
 #include <math.h>
 #include <stdlib.h>
@@ -28,6 +32,7 @@ typedef struct {
   int velocity;           /* 0 rest, 1 given, 2 spread */
   double speed;           /* lattice: source_velocity_x */
   double radius;          /* cells */
+  long patience;          /* steps a grain waits at a place before it moves on */
 } source_t;
 
 int sim_grain_source_on(const scene_t *s) { return scene_real(s, "grains.source_rate") > 0; }
@@ -107,6 +112,9 @@ static int read_source(const scene_t *s, const sim_options_t *o, source_t *src) 
   src->start = scene_real(s, "grains.source_start");
   src->count = (int)scene_int(s, "grains.source_count");
   src->radius = 0.5 * scene_real(s, "grains.diameter") / u->dx;
+  const double patience = scene_real(s, "grains.source_patience");
+  const long steps = lround((patience > 0 ? patience : 1 / src->rate) / u->dt);
+  src->patience = steps > 0 ? steps : 1;
   src->velocity = scene_choice(s, "grains.source_velocity");
   const double v = scene_real(s, "grains.source_velocity_x");
   src->speed = units_velocity_to_lattice(u, v);
@@ -142,14 +150,9 @@ static int append(sim_options_t *o, const coupling_grain_t *g) {
   return SALTO_OK;
 }
 
-/* Grain k of the source: its place, drawn until clear, its velocity, its time. */
-static int draw_grain(const scene_t *s, sim_options_t *o, const source_t *src, gsl_rng *rng,
-                      int k) {
-  coupling_grain_t g = {.release_step = lround((src->start + k / src->rate) / o->units.dt),
-                        .wait_for_room = 1};
-  g.g.id = o->ngrains + 1;
-  g.g.radius = src->radius;
-  g.g.density = scene_real(s, "grains.density") / o->units.density;
+/* A place for grain k (from 0) of the source, drawn until clear. */
+static int draw_place(const scene_t *s, const sim_options_t *o, const source_t *src,
+                      gsl_rng *rng, int k, double x[3]) {
   int draws = 0;
   do {
     if (++draws > PLACE_DRAWS)
@@ -157,8 +160,20 @@ static int draw_grain(const scene_t *s, sim_options_t *o, const source_t *src, g
                          "in %d draws for the source's grain %d: the release region lies in "
                          "them", o->pipe_diameter > 0 ? "pipe's wall" : "box", PLACE_DRAWS, k + 1);
     for (int a = 0; a < 3; ++a)
-      g.g.x[a] = src->lo[a] + (src->hi[a] - src->lo[a]) * gsl_rng_uniform(rng);
-  } while (!place_clear(o, src, g.g.x));
+      x[a] = src->lo[a] + (src->hi[a] - src->lo[a]) * gsl_rng_uniform(rng);
+  } while (!place_clear(o, src, x));
+  return SALTO_OK;
+}
+
+/* Grain k of the source: its first place, its velocity, its time. */
+static int draw_grain(const scene_t *s, sim_options_t *o, const source_t *src, gsl_rng *rng,
+                      int k) {
+  coupling_grain_t g = {.release_step = lround((src->start + k / src->rate) / o->units.dt),
+                        .wait_for_room = 1, .patience_steps = src->patience};
+  g.g.id = o->ngrains + 1;
+  g.g.radius = src->radius;
+  g.g.density = scene_real(s, "grains.density") / o->units.density;
+  CHECK(draw_place(s, o, src, rng, k, g.g.x));
   if (src->velocity == 1)
     g.g.v[0] = src->speed;
   else if (src->velocity == 2)
@@ -176,8 +191,12 @@ int sim_read_grain_source(const scene_t *s, sim_options_t *o) {
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the grain source");
   gsl_rng_set(rng, (unsigned long)scene_int(s, "grains.source_seed"));
   int rc = SALTO_OK;
+  const int first = o->ngrains;
   for (int k = 0; !rc && k < src.count; ++k)
     rc = draw_grain(s, o, &src, rng, k);
+  for (int k = 0; !rc && k < src.count; ++k)
+    for (int q = 0; !rc && q < COUPLING_PLACES - 1; ++q)
+      rc = draw_place(s, o, &src, rng, k, o->grains[first + k].next_places[q]);
   gsl_rng_free(rng);
   return rc;
 }
