@@ -754,10 +754,13 @@ static int spring_order(const void *pa, const void *pb) {
   return (x->partner > y->partner) - (x->partner < y->partner);
 }
 
-/* A total order on doubles: by value, then by their bits (-0 before +0, NaNs
- * ordered), so that no two different entries compare equal. */
+/* A total order on doubles, so that no two different entries compare equal:
+ * by value, NaNs after every number, then (+0 and -0, two NaNs) by their bits. */
 static int double_order(double x, double y) {
-  if (x != y && !isnan(x) && !isnan(y))
+  const int nx = isnan(x), ny = isnan(y);
+  if (nx != ny)
+    return nx - ny;
+  if (!nx && x != y)
     return x < y ? -1 : 1;
   uint64_t bx, by;
   memcpy(&bx, &x, sizeof bx);

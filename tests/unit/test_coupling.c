@@ -190,25 +190,40 @@ static void test_stokes_drag(void **state) {
   assert_all_true(fabs(ratio - 1) < 0.05);
 }
 
+static int sign(int v) { return (v > 0) - (v < 0); }
+
 /* The contact log's order is total: entries of one step, grain and partner
- * that differ elsewhere (resting, the impulse, -0 and +0 in the normal) sort
- * the same from any order of arrival, so the log is the same on any number
- * of ranks. */
+ * that differ elsewhere (resting, the impulse, -0 and +0, NaN and numbers in
+ * the normal) never tie, the order is antisymmetric and transitive, and they
+ * sort the same from any order of arrival, so the log is the same on any
+ * number of ranks. */
 static void test_contact_order(void **state) {
   (void)state;
-  enum { N = 5 };
+  enum { N = 8 };
   coupling_contact_t e[N];
-  memset(e, 0, sizeof e);
-  for (int k = 0; k < N; ++k)
-    e[k] = (coupling_contact_t){.step = 40, .c = {.grain_id = 3, .partner_kind =
-                                                  GRAIN_PARTNER_GRAIN, .partner = 5}};
+  memset(e, 0, sizeof e); /* the bytes compared below, padding too */
+  for (int k = 0; k < N; ++k) {
+    e[k].step = 40;
+    e[k].c.grain_id = 3;
+    e[k].c.partner_kind = GRAIN_PARTNER_GRAIN;
+    e[k].c.partner = 5;
+  }
   e[1].c.resting = 1;
   e[2].c.impulse[2] = 1e-3;
   e[3].c.impulse[2] = 2e-3;
   e[4].c.normal[0] = -0.0;
-  for (int j = 0; j < N; ++j)
-    for (int k = 0; k < N; ++k)
-      assert_int_equal(coupling_contact_order(&e[j], &e[k]) == 0, j == k);
+  e[5].c.normal[0] = NAN;
+  e[6].c.normal[0] = -1.0;
+  e[7].c.normal[0] = 1.0;
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) {
+      const int ij = sign(coupling_contact_order(&e[i], &e[j]));
+      assert_int_equal(ij == 0, i == j);
+      assert_int_equal(ij, -sign(coupling_contact_order(&e[j], &e[i])));
+      for (int k = 0; k < N; ++k)
+        if (ij < 0 && coupling_contact_order(&e[j], &e[k]) < 0)
+          assert_true(coupling_contact_order(&e[i], &e[k]) < 0);
+    }
   coupling_contact_t fwd[N], back[N];
   for (int k = 0; k < N; ++k)
     fwd[k] = e[k], back[k] = e[N - 1 - k];
