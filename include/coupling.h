@@ -133,6 +133,10 @@ void coupling_set_fluid_acceleration(coupling_t *c, const double g[3]);
  * ghost of are current. */
 const grain_t *coupling_grains(const coupling_t *c, const int **status, int *n);
 
+/* A grain source's grains (those that wait for room): how many, how many
+ * have been released and how many are due but still wait, their places taken. */
+void coupling_source_counts(const coupling_t *c, int *count, int *released, int *waiting);
+
 /* Whether this rank owns grain k (its index in coupling_grains()): the one
  * rank whose slab held its centre at the last update, also once it has gone;
  * a grain still waiting has no owner. */

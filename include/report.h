@@ -70,6 +70,13 @@ typedef struct {
   double settled_from;               /* s */
 } report_forcing_t;
 
+/* A grain source's grains at the end: released, and due but still waiting
+ * (their places taken), of count. */
+typedef struct {
+  int present;
+  int count, released, waiting;
+} report_source_t;
+
 typedef struct {
   int status;                        /* sim_run's return */
   const char *message;               /* its failure; "" when none */
@@ -84,6 +91,7 @@ typedef struct {
   report_conduit_t conduit;
   report_saltation_t saltation;
   report_ringing_t ringing;
+  report_source_t source;
   report_forcing_t forcing;
   diag_totals_t initial, final;
   const char *reference_key;         /* the analytic error's key; NULL: none */

@@ -1512,6 +1512,16 @@ static void release(coupling_t *c) {
     }
 }
 
+void coupling_source_counts(const coupling_t *c, int *count, int *released, int *waiting) {
+  *count = *released = *waiting = 0;
+  for (int k = 0; k < c->n; ++k)
+    if (c->all[k].wait_for_room) {
+      ++*count;
+      *released += c->status[k] != GRAIN_WAITING;
+      *waiting += due(c, k);
+    }
+}
+
 int coupling_after_half(coupling_t *c, int odd) {
   bounce(c, odd);
   if (!odd && c->dt == 2)

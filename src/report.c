@@ -92,6 +92,9 @@ void report_print(const report_record_t *r) {
   if (r->ringing.present)
     printf("grains      force ringing (half the RMS change between updates) %.3g N, the grain's "
            "weight in water %.3g N\n", r->ringing.ringing, r->ringing.weight);
+  if (r->source.present)
+    printf("source      %d of %d grains released; %d due and waiting, their places taken\n",
+           r->source.released, r->source.count, r->source.waiting);
   timing_print(r);
   fflush(stdout);
 }
@@ -248,6 +251,9 @@ int report_summary(FILE *out, const void *record) {
     json_conduit(out, &r->conduit);
   if (r->saltation.present)
     json_saltation(out, &r->saltation);
+  if (r->source.present)
+    fprintf(out, "  \"source\": {\n    \"grains\": %d,\n    \"released\": %d,\n    \"waiting\": %d\n"
+            "  },\n", r->source.count, r->source.released, r->source.waiting);
   fprintf(out, "  \"diagnostics\": {\n");
   const diag_totals_t *a = &r->initial, *b = &r->final;
   json_number(out, "mass_initial", a->mass, ",");

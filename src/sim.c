@@ -837,6 +837,15 @@ static report_ringing_t ringing_of(const sim_t *s) {
                             .weight = weight * to_newton};
 }
 
+/* Root: the grain source's releases at the end. */
+static report_source_t source_of(const sim_t *s) {
+  report_source_t r = {0};
+  if (s->grains)
+    coupling_source_counts(s->grains, &r.count, &r.released, &r.waiting);
+  r.present = r.count > 0;
+  return r;
+}
+
 static const char *reference_name(sim_reference_t r) {
   return r == REF_PLANE_POISEUILLE   ? "plane_poiseuille_l2_error"
          : r == REF_TAYLOR_GREEN     ? "taylor_green_energy_error"
@@ -883,6 +892,7 @@ static int fill_record(const sim_t *s, int status, report_record_t *r) {
   if (s->rank == 0) {
     r->saltation = saltation_of(s);
     r->ringing = ringing_of(s);
+    r->source = source_of(s);
   }
   return SALTO_OK;
 }

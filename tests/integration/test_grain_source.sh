@@ -8,7 +8,8 @@
 #    its due time at which its place of the moment (the next of its 8 each
 #    grains.source_patience, by default one release interval) is clear of the
 #    grains released before it by the contact distance, never otherwise; some
-#    released at a later place, some never; no collision;
+#    released at a later place, some never (summary.json's source block and
+#    the closing source line count them); no collision;
 #  - falling (the scene's gravity): the trajectories bitwise the same on 1, 2,
 #    3 and 4 ranks (slab faces and the seam among the release places) and
 #    across a checkpoint taken while releases wait, on 2 ranks continued on 3;
@@ -24,7 +25,9 @@ PY=build/venv/bin/python
 run still 2 "$SCENE" grains.gravity=0 output.dir="$WORK/still"
 if [ "$rc" != 0 ]; then
   fail "still: exit status $rc"; cat "$WORK/still.err"
-elif msg=$("$PY" - "$WORK/still/trajectories.h5" 2>&1 <<'PY'
+elif msg=$("$PY" - "$WORK/still/trajectories.h5" "$WORK/still/summary.json" "$WORK/still.out" \
+    2>&1 <<'PY'
+import json
 import sys
 import h5py
 import numpy as np
@@ -68,8 +71,13 @@ late = sum(step > due[k] for k, (step, _) in released.items())
 if ncol or moved == 0 or len(released) == 12:
     sys.exit(f"{ncol} collisions, {len(released)} of 12 released, {moved} at a later place: "
              "expected no collision, some released at a later place and some never")
+source = json.load(open(sys.argv[2]))["source"]
+line = f"source      {len(released)} of 12 grains released; {12 - len(released)} due and waiting"
+if source != {"grains": 12, "released": len(released), "waiting": 12 - len(released)} or \
+        line not in open(sys.argv[3]).read():
+    sys.exit(f"summary.json's source block {source} or the closing lines do not say {line}")
 print(f"{len(released)} of 12 released at their times and places, {late} held back, {moved} of "
-      f"them at a later place, the rest held")
+      f"them at a later place, the rest held and said so")
 PY
 ); then
   pass "still: $msg"
