@@ -195,7 +195,7 @@ expect grain_poisson "command line: grains\.poisson_ratio: value 0\.5 is out of 
 expect grains_overlapping "$B/grains_overlap\.csv:3: grain 2: overlaps grain 1" "$(conduit "$WORK/grains_overlapping-out")" grains.source=file "grains.diameter=8 mm" grains.file=$B/grains_overlap.csv
 expect grains_file_malformed "$B/grains_malformed\.csv:3: '30,20;25': expected x_mm,y_mm,z_mm\[,u_m/s,v_m/s,w_m/s\[,release_s >= 0\]\]" "$(conduit "$WORK/grains_file_malformed-out")" grains.source=file "grains.diameter=8 mm" grains.file=$B/grains_malformed.csv
 expect grains_file_missing "command line: grains\.source: file needs grains\.file" "$(conduit "$WORK/grains_file_missing-out")" grains.source=file "grains.diameter=8 mm"
-# The grain source (grains.source_rate): its region, its speed, its count.
+# The grain source (grains.source_rate): its region, its speed, its count, its patience.
 SRC=(grains.source_rate=50 "grains.diameter=8 mm" "grains.source_x_min=10 mm" "grains.source_x_max=30 mm" "grains.source_height_min=5 mm" "grains.source_height_max=10 mm")
 expect source_x_reversed "$S/source_x_reversed\.ini:30: grains\.source_x_max: 5 mm is not above grains\.source_x_min = 10 mm" "$(conduit "$WORK/source_x_reversed-out")
 [grains]
@@ -210,6 +210,7 @@ expect source_too_high "command line: grains\.source_height_max: 30 mm above the
 expect source_too_wide "command line: grains\.source_width: 45 mm is wider than the [0-9.]+ mm the pipe leaves the grains' centres" "$(conduit "$WORK/source_too_wide-out")" "${SRC[@]}" "grains.source_width=45 mm"
 expect source_in_bed "command line: grains\.source_height_min: no place clear of the bed and the pipe's wall in 200 draws for the source's grain 1: the release region lies in them" "$(conduit "$WORK/source_in_bed-out")" "${SRC[@]}" "grains.source_height_min=0 mm" "grains.source_height_max=0 mm"
 expect source_count_zero "command line: grains\.source_count: value 0 is out of range \[1, 100000\]" "$(conduit "$WORK/source_count_zero-out")" "${SRC[@]}" grains.source_count=0
+expect source_patience_negative "command line: grains\.source_patience: value -1 is out of range \[0, inf\)" "$(conduit "$WORK/source_patience_negative-out")" "${SRC[@]}" grains.source_patience=-1
 expect source_too_fast "command line: grains\.source_velocity_x: 100 m/s is Mach [0-9.]+ at this time step, above flow\.max_mach = 0\.3" "$(conduit "$WORK/source_too_fast-out")" "${SRC[@]}" grains.source_velocity=given grains.source_velocity_x=100
 expect source_velocity_rule "command line: grains\.source_velocity: 'fluid' is not one of rest\|given\|spread" "$(conduit "$WORK/source_velocity_rule-out")" "${SRC[@]}" grains.source_velocity=fluid
 finish
