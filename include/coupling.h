@@ -84,12 +84,19 @@ typedef struct {
                             leaves the run (it reached an open end of the box) */
 } coupling_options_t;
 
+/* The places a grain source's grain is tried at in turn: g.x, then the next ones. */
+enum { COUPLING_PLACES = 8 };
+
 /* A grain and when it enters the flow. */
 typedef struct {
   grain_t g;        /* v, w at the release */
   long release_step;
   int wait_for_room; /* a grain source's: its release waits while a moving grain takes its
                         place (a scene's listed grain enters when its time comes) */
+  /* wait_for_room: every patience_steps after release_step (0: never) the place it waits
+   * for moves on to the next of next_places, and after the last back to g.x. */
+  long patience_steps;
+  double next_places[COUPLING_PLACES - 1][3];
 } coupling_grain_t;
 
 enum { GRAIN_WAITING = 0, GRAIN_MOVING = 1, GRAIN_GONE = 2 };
@@ -126,6 +133,10 @@ void coupling_set_fluid_acceleration(coupling_t *c, const double g[3]);
  * ghost of are current. */
 const grain_t *coupling_grains(const coupling_t *c, const int **status, int *n);
 
+/* A grain source's grains (those that wait for room): how many, how many
+ * have been released and how many are due but still wait, their places taken. */
+void coupling_source_counts(const coupling_t *c, int *count, int *released, int *waiting);
+
 /* Whether this rank owns grain k (its index in coupling_grains()): the one
  * rank whose slab held its centre at the last update, also once it has gone;
  * a grain still waiting has no owner. */
@@ -149,6 +160,11 @@ double coupling_ringing(const coupling_t *c, int k);
 /* Root only: the contacts since the log was last cleared (other ranks: none). */
 const coupling_contact_t *coupling_contacts(const coupling_t *c, int *n);
 void coupling_clear_contacts(coupling_t *c);
+
+/* qsort's order of the contact log, total: by step, grain, partner, then
+ * every other field, so that the log's order never depends on the order the
+ * ranks' entries arrive in. */
+int coupling_contact_order(const void *a, const void *b);
 
 /* Collective: the momentum of the grains (m v, at the half step) plus what
  * the fluid has handed them that their next kick will add. With the fluid's

@@ -36,6 +36,7 @@
 #include "coupling.h"
 
 #include <assert.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -74,6 +75,7 @@ struct coupling_s {
   grain_t *g;              /* owned: the current states */
   int *status;             /* owned: GRAIN_* */
   int *entering;           /* owned: released in this step (its volume's fluid is not its momentum) */
+  unsigned char *held;     /* owned scratch: due grains held back, their place taken (release) */
   grain_t *moving;         /* owned: scratch for grain_step */
   /* Ownership (see "ownership" below): this rank's role for each grain
    * (ROLE_*), each grain's owner as the root last heard (root), its contact
@@ -752,7 +754,28 @@ static int spring_order(const void *pa, const void *pb) {
   return (x->partner > y->partner) - (x->partner < y->partner);
 }
 
-static int contact_order(const void *pa, const void *pb) {
+/* A total order on doubles, so that no two different entries compare equal:
+ * by value, NaNs after every number, then (+0 and -0, two NaNs) by their bits. */
+static int double_order(double x, double y) {
+  const int nx = isnan(x), ny = isnan(y);
+  if (nx != ny)
+    return nx - ny;
+  if (!nx && x != y)
+    return x < y ? -1 : 1;
+  uint64_t bx, by;
+  memcpy(&bx, &x, sizeof bx);
+  memcpy(&by, &y, sizeof by);
+  return (bx > by) - (bx < by);
+}
+
+static int doubles_order(const double *x, const double *y, int n) {
+  int o = 0;
+  for (int a = 0; !o && a < n; ++a)
+    o = double_order(x[a], y[a]);
+  return o;
+}
+
+int coupling_contact_order(const void *pa, const void *pb) {
   const coupling_contact_t *x = pa, *y = pb;
   if (x->step != y->step)
     return x->step < y->step ? -1 : 1;
@@ -760,7 +783,23 @@ static int contact_order(const void *pa, const void *pb) {
     return x->c.grain_id < y->c.grain_id ? -1 : 1;
   if (x->c.partner_kind != y->c.partner_kind)
     return x->c.partner_kind < y->c.partner_kind ? -1 : 1;
-  return (x->c.partner > y->c.partner) - (x->c.partner < y->c.partner);
+  if (x->c.partner != y->c.partner)
+    return x->c.partner < y->c.partner ? -1 : 1;
+  if (x->c.resting != y->c.resting)
+    return x->c.resting < y->c.resting ? -1 : 1;
+  /* Entries equal in every field are the same bytes in the log, in either order. */
+  int o = doubles_order(x->c.normal, y->c.normal, 3);
+  if (!o)
+    o = doubles_order(x->c.impulse, y->c.impulse, 3);
+  if (!o)
+    o = doubles_order(x->c.v_before, y->c.v_before, 3);
+  if (!o)
+    o = doubles_order(x->c.v_after, y->c.v_after, 3);
+  if (!o)
+    o = doubles_order(x->c.w_before, y->c.w_before, 3);
+  if (!o)
+    o = doubles_order(x->c.w_after, y->c.w_after, 3);
+  return o;
 }
 
 static int springs_append(grain_history_t *h, const grain_spring_t *s, int n) {
@@ -806,21 +845,27 @@ static int springs_copy(grain_history_t *to, const grain_history_t *from, long i
   return n > 0 ? springs_append(to, from->s + first, n) : SALTO_OK; /* from->s: NULL when empty */
 }
 
-/* Collective: every rank's bytes to the root, in rank order (*out, root:
- * malloc'd, counts[r] bytes from rank r; elsewhere NULL). */
-static int gather_bytes(const coupling_t *c, const void *mine, int bytes, unsigned char **out,
-                        int *counts) {
+/* Collective: every rank's n elements of size bytes to the root, in rank
+ * order (*out, root: malloc'd, counts[r] bytes from rank r; elsewhere NULL);
+ * SALTO_ERR_SYSTEM where they pass MPI's int count of bytes. */
+static int gather_bytes(const coupling_t *c, const void *mine, size_t n, size_t size,
+                        unsigned char **out, int *counts) {
+  int bytes = 0;
+  *out = NULL;
+  CHECK(err_agree(c->d->comm, buffer_byte_count(n, size, "the grains' exchange", &bytes)));
   MPI_Gather(&bytes, 1, MPI_INT, counts, 1, MPI_INT, 0, c->d->comm);
   int *displs = NULL;
   long total = 0;
   int rc = SALTO_OK;
-  *out = NULL;
   if (c->rank == 0) {
     displs = malloc((size_t)c->size * sizeof *displs);
     for (int r = 0; displs && r < c->size; ++r)
-      displs[r] = (int)total, total += counts[r];
-    *out = displs && total <= INT32_MAX ? malloc(total ? (size_t)total : 1) : NULL;
-    if (!*out)
+      displs[r] = total <= INT_MAX ? (int)total : 0, total += counts[r];
+    if (total > INT_MAX)
+      rc = err_set(SALTO_ERR_SYSTEM, "the grains' exchange of %ld bytes: more than MPI's count "
+                   "of %d bytes in one message", total, INT_MAX);
+    *out = displs && !rc ? malloc(total ? (size_t)total : 1) : NULL;
+    if (!rc && !*out)
       rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the grains' exchange");
   }
   rc = err_agree(c->d->comm, rc);
@@ -1334,7 +1379,7 @@ static int gather_owned(coupling_t *c) {
     if (c->role[k] == ROLE_OWNED)
       mine[m++] = (grain_msg_t){.g = c->g[k], .status = c->status[k], .owned = 1};
   if (!rc)
-    rc = gather_bytes(c, mine, m * (int)sizeof *mine, &all, counts);
+    rc = gather_bytes(c, mine, (size_t)m, sizeof *mine, &all, counts);
   for (int r = 0, at = 0; !rc && c->rank == 0 && r < c->size; ++r)
     for (int q = 0; q < counts[r] / (int)sizeof *mine; ++q, at += (int)sizeof *mine) {
       grain_msg_t g;
@@ -1347,7 +1392,7 @@ static int gather_owned(coupling_t *c) {
   free(all), all = NULL;
   const int mylog = c->rank == 0 ? 0 : c->nlog;
   if (!rc)
-    rc = gather_bytes(c, c->log, mylog * (int)sizeof *c->log, &all, counts);
+    rc = gather_bytes(c, c->log, (size_t)mylog, sizeof *c->log, &all, counts);
   if (!rc && c->rank != 0)
     c->nlog = 0;
   for (int r = 1, at = 0; !rc && c->rank == 0 && r < c->size; ++r) /* the root's is there */
@@ -1358,7 +1403,7 @@ static int gather_owned(coupling_t *c) {
       c->log[c->nlog - 1].step = ct.step;
     }
   if (!rc && c->rank == 0 && c->nlog > 1)
-    qsort(c->log, (size_t)c->nlog, sizeof *c->log, contact_order);
+    qsort(c->log, (size_t)c->nlog, sizeof *c->log, coupling_contact_order);
   free(all);
   free(mine);
   free(counts);
@@ -1383,38 +1428,79 @@ static int move_grains(coupling_t *c) {
   return gather_owned(c);
 }
 
-/* Whether grain k's release place is taken by a moving grain (within the
- * contact distance): decided on the root, which holds every moving grain's
- * state after gather_owned, so that every rank holds back the same grains. A
- * grain held back is tried again at the next update. */
-static int place_taken(const coupling_t *c, int k) {
-  int taken = 0;
-  const grain_t *g = &c->all[k].g;
-  for (int j = 0; c->rank == 0 && !taken && j < c->n; ++j) {
-    if (c->status[j] != GRAIN_MOVING)
-      continue;
-    double d2 = 0.0;
-    for (int a = 0; a < 3; ++a) {
-      const double s = separation(c->d, a, g->x[a], c->g[j].x[a]);
-      d2 += s * s;
-    }
-    const double reach = g->radius + c->g[j].radius + c->o.world.gap;
-    taken = d2 < reach * reach;
+/* A waiting grain whose time has come, and one of them that waits for room. */
+static int due(const coupling_t *c, int k) {
+  return c->status[k] == GRAIN_WAITING && c->all[k].release_step <= c->step;
+}
+
+static int due_for_room(const coupling_t *c, int k) { return due(c, k) && c->all[k].wait_for_room; }
+
+/* Where grain k is released now: a source's grain's place moves on each
+ * patience_steps after its time (coupling_grain_t), a function of the step
+ * alone, so that every rank and a restarted run find the same. */
+static const double *release_place(const coupling_t *c, int k) {
+  const coupling_grain_t *a = &c->all[k];
+  if (!a->wait_for_room || a->patience_steps <= 0 || c->step < a->release_step)
+    return a->g.x;
+  const long turn = (c->step - a->release_step) / a->patience_steps % COUPLING_PLACES;
+  return turn == 0 ? a->g.x : a->next_places[turn - 1];
+}
+
+/* Whether grain k's release place is within the contact distance of a grain
+ * of radius r centred at x. */
+static int place_reaches(const coupling_t *c, int k, const double x[3], double r) {
+  const double *p = release_place(c, k);
+  double d2 = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double s = separation(c->d, a, p[a], x[a]);
+    d2 += s * s;
   }
-  MPI_Bcast(&taken, 1, MPI_INT, 0, c->d->comm);
-  return taken;
+  const double reach = c->all[k].g.radius + r + c->o.world.gap;
+  return d2 < reach * reach;
+}
+
+/* Root only: held[k] for each grain due for room, in the order of k: a moving
+ * grain takes its place, the due grains before it that enter in this update
+ * among them. */
+static void find_held(const coupling_t *c, unsigned char *held) {
+  for (int k = 0; k < c->n; ++k) {
+    if (!due_for_room(c, k))
+      continue;
+    for (int j = 0; !held[k] && j < c->n; ++j)
+      if (c->status[j] == GRAIN_MOVING)
+        held[k] = place_reaches(c, k, c->g[j].x, c->g[j].radius);
+      else if (j < k && due(c, j) && !held[j])
+        held[k] = place_reaches(c, k, release_place(c, j), c->all[j].g.radius);
+  }
+}
+
+/* Collective: c->held, the due grains held back, decided on the root, which
+ * holds every moving grain's state after gather_owned, so that every rank
+ * holds back the same grains: one broadcast for all of them, none when none
+ * waits for room. A grain held back is tried again at the next update. */
+static void hold_back(coupling_t *c) {
+  memset(c->held, 0, (size_t)c->n * sizeof *c->held);
+  int waiting = 0;
+  for (int k = 0; !waiting && k < c->n; ++k)
+    waiting = due_for_room(c, k);
+  if (!waiting)
+    return;
+  if (c->rank == 0)
+    find_held(c, c->held);
+  MPI_Bcast(c->held, c->n, MPI_UNSIGNED_CHAR, 0, c->d->comm);
 }
 
 /* Grains whose time has come (and, from a source, whose place is clear) enter the flow, their
  * velocities moved back half a step for the leap-frog; every rank takes its
  * role for them. */
 static void release(coupling_t *c) {
+  hold_back(c);
   for (int k = 0; k < c->n; ++k)
-    if (c->status[k] == GRAIN_WAITING && c->all[k].release_step <= c->step &&
-        !(c->all[k].wait_for_room && place_taken(c, k))) {
+    if (due(c, k) && !c->held[k]) {
       c->status[k] = GRAIN_MOVING;
       c->entering[k] = 1;
       c->g[k] = c->all[k].g;
+      memcpy(c->g[k].x, release_place(c, k), sizeof c->g[k].x);
       memset(c->g[k].f, 0, sizeof c->g[k].f);
       memset(c->g[k].t, 0, sizeof c->g[k].t);
       if (c->o.motion == MOTION_FIXED) {
@@ -1423,6 +1509,16 @@ static void release(coupling_t *c) {
       } else if (c->o.motion == MOTION_FREE)
         grain_start(&c->g[k], 1, &c->o.mech, c->dt);
       claim(c, k);
+    }
+}
+
+void coupling_source_counts(const coupling_t *c, int *count, int *released, int *waiting) {
+  *count = *released = *waiting = 0;
+  for (int k = 0; k < c->n; ++k)
+    if (c->all[k].wait_for_room) {
+      ++*count;
+      *released += c->status[k] != GRAIN_WAITING;
+      *waiting += due(c, k);
     }
 }
 
@@ -1479,6 +1575,7 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->g = calloc(un, sizeof *c->g);
   c->status = calloc(un, sizeof *c->status);
   c->entering = calloc(un, sizeof *c->entering);
+  c->held = calloc(un, sizeof *c->held);
   c->moving = malloc(un * sizeof *c->moving);
   c->acc = calloc(2 * ACC * un, sizeof *c->acc);
   c->cover = c->acc ? c->acc + ACC * un : NULL;
@@ -1489,7 +1586,7 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->changes = malloc(un * sizeof *c->changes);
   for (int k = 0; c->changes && k < n; ++k)
     c->changes[k] = -1; /* no force yet to compare with */
-  int rc = c->all && c->g && c->status && c->entering && c->moving && c->acc && c->sum &&
+  int rc = c->all && c->g && c->status && c->entering && c->held && c->moving && c->acc && c->sum &&
                    c->reservoir && c->last_force && c->ringing && c->changes && c->slab_x0 &&
                    c->slab_nx && c->role && c->owner && c->cluster && c->stepper
                ? SALTO_OK
@@ -1523,6 +1620,7 @@ void coupling_free(coupling_t **c) {
   free(p->g);
   free(p->status);
   free(p->entering);
+  free(p->held);
   free(p->moving);
   free(p->slab_x0);
   free(p->slab_nx);
@@ -1598,7 +1696,8 @@ int coupling_history(coupling_t *c, const grain_history_t **h) {
   int rc = err_agree(c->d->comm, counts ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory"));
   unsigned char *all = NULL;
   if (!rc)
-    rc = gather_bytes(c, c->history.s, c->history.n * (int)sizeof *c->history.s, &all, counts);
+    rc = gather_bytes(c, c->history.s, (size_t)c->history.n, sizeof *c->history.s, &all,
+                      counts);
   c->gathered.n = 0;
   long total = 0;
   for (int r = 0; !rc && c->rank == 0 && r < c->size; ++r)
@@ -1614,7 +1713,7 @@ int coupling_history(coupling_t *c, const grain_history_t **h) {
 }
 
 int coupling_share_grains(coupling_t *c) {
-  MPI_Bcast(c->g, (int)(c->n * sizeof *c->g), MPI_BYTE, 0, c->d->comm);
+  buffer_bcast(c->g, (size_t)c->n * sizeof *c->g, BUFFER_BCAST_CHUNK, 0, c->d->comm);
   MPI_Bcast(c->status, c->n, MPI_INT, 0, c->d->comm);
   return SALTO_OK;
 }
