@@ -141,6 +141,14 @@ int coupling_share_grains(coupling_t *c);
  * of more than one grain among them. */
 void coupling_load(const coupling_t *c, int *owned, long *integrated, long *clusters);
 
+/* The seconds this rank has spent computing for the grains since
+ * coupling_create: the bounce-back, the mask and the links, the clusters it
+ * integrated and, on the root, the forces, the clusters' search and the
+ * gathered table. Not the exchanges nor the waits in them, which take up
+ * the slack of the busiest rank and would hide it (summary.json's
+ * grains_work_share and grains_root_work_share). */
+double coupling_work_seconds(const coupling_t *c);
+
 /* Root only: the amplitude of grain k's force at the period of two updates,
  * half the RMS change of its force from one update to the next, since the
  * start (or restart) of the run; a force that rings shows here. */

@@ -79,6 +79,7 @@ typedef struct {
   double cells, fluid_cells;
   double wall_seconds;
   timing_t timing;                   /* the mean over the ranks */
+  double grain_work_mean, grain_work_root; /* s: coupling_work_seconds, mean over the ranks; root's */
   double peak_rss;                   /* bytes, summed over the ranks */
   snapshot_stats_t snapshots;
   report_conduit_t conduit;

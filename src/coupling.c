@@ -84,6 +84,7 @@ struct coupling_s {
   int *role, *owner, *cluster, *stepper;
   long integrated;         /* grain steps this rank has integrated */
   long clusters;           /* clusters of more than one grain this rank has stepped */
+  double work_seconds;     /* coupling_work_seconds */
   grain_history_t history; /* owned: the soft contacts' springs of the grains this rank owns */
   grain_history_t one, gathered; /* owned scratch: one cluster's springs; the root's of all */
   int dt;                  /* steps between grain updates */
@@ -114,6 +115,13 @@ struct coupling_s {
   int diverged;            /* a contribution was not finite or out of range */
   int axis_list[3][NEAR_MAX]; /* scratch: local indices near a grain, per axis */
 };
+
+/* Adds the time since *t to this rank's grain work and restarts *t. */
+static void lap_work(coupling_t *c, double *t) {
+  const double now = MPI_Wtime();
+  c->work_seconds += now - *t;
+  *t = now;
+}
 
 /* Beyond this a lattice momentum means the run has diverged (and its fixed
  * point would overflow). */
@@ -1003,6 +1011,7 @@ static int send_kicks(coupling_t *c) {
   unsigned char *got = NULL;
   int *counts = NULL, rc = SALTO_OK;
   if (c->rank == 0) {
+    double t = MPI_Wtime();
     for (int k = 0; k < c->n; ++k)
       if (c->status[k] == GRAIN_MOVING)
         grain_force(c, k);
@@ -1021,6 +1030,7 @@ static int send_kicks(coupling_t *c) {
         memcpy(q->t, c->g[k].t, sizeof q->t);
         counts[r] += (int)sizeof *q;
       }
+    lap_work(c, &t);
   }
   rc = err_agree(c->d->comm, rc);
   int bytes = 0;
@@ -1200,8 +1210,10 @@ static int step_clusters(coupling_t *c) {
     memcpy(work + nwork, in, (size_t)nin * sizeof *in), nwork += nin;
   if (!rc)
     rc = springs_append(&pool, c->history.s, c->history.n);
+  double t = MPI_Wtime();
   if (!rc)
     rc = step_work(c, work, nwork, &pool, &after);
+  lap_work(c, &t);
   if (!rc)
     rc = to_owners(c, work, nwork, &after, &next, send, dest, &nsend);
   free(in), in = NULL;
@@ -1335,6 +1347,7 @@ static int gather_owned(coupling_t *c) {
       mine[m++] = (grain_msg_t){.g = c->g[k], .status = c->status[k], .owned = 1};
   if (!rc)
     rc = gather_bytes(c, mine, m * (int)sizeof *mine, &all, counts);
+  double t = MPI_Wtime();
   for (int r = 0, at = 0; !rc && c->rank == 0 && r < c->size; ++r)
     for (int q = 0; q < counts[r] / (int)sizeof *mine; ++q, at += (int)sizeof *mine) {
       grain_msg_t g;
@@ -1344,12 +1357,14 @@ static int gather_owned(coupling_t *c) {
       c->status[k] = g.status;
       c->owner[k] = r;
     }
+  lap_work(c, &t);
   free(all), all = NULL;
   const int mylog = c->rank == 0 ? 0 : c->nlog;
   if (!rc)
     rc = gather_bytes(c, c->log, mylog * (int)sizeof *c->log, &all, counts);
   if (!rc && c->rank != 0)
     c->nlog = 0;
+  t = MPI_Wtime();
   for (int r = 1, at = 0; !rc && c->rank == 0 && r < c->size; ++r) /* the root's is there */
     for (int q = 0; q < counts[r] / (int)sizeof *c->log; ++q, at += (int)sizeof *c->log) {
       coupling_contact_t ct;
@@ -1359,6 +1374,7 @@ static int gather_owned(coupling_t *c) {
     }
   if (!rc && c->rank == 0 && c->nlog > 1)
     qsort(c->log, (size_t)c->nlog, sizeof *c->log, contact_order);
+  lap_work(c, &t);
   free(all);
   free(mine);
   free(counts);
@@ -1427,7 +1443,9 @@ static void release(coupling_t *c) {
 }
 
 int coupling_after_half(coupling_t *c, int odd) {
+  double t = MPI_Wtime();
   bounce(c, odd);
+  lap_work(c, &t);
   if (!odd && c->dt == 2)
     return SALTO_OK; /* the grains move once per step pair (coupling.h) */
   const int count = 2 * ACC * c->n; /* the links' and the cells' sums */
@@ -1436,9 +1454,11 @@ int coupling_after_half(coupling_t *c, int odd) {
   CHECK(move_grains(c));
   c->step += c->dt;
   release(c);
+  t = MPI_Wtime();
   int rc = update_mask(c, odd, 1);
   if (!rc)
     rc = build_links(c);
+  lap_work(c, &t);
   if (!rc && c->diverged)
     rc = err_set(SALTO_ERR_UNSTABLE, "step %ld: the momentum exchanged with a grain is not "
                  "finite or beyond %g lattice units: the flow has diverged", c->step, FIXED_RANGE);
@@ -1626,6 +1646,8 @@ void coupling_load(const coupling_t *c, int *owned, long *integrated, long *clus
   *integrated = c->integrated;
   *clusters = c->clusters;
 }
+
+double coupling_work_seconds(const coupling_t *c) { return c->work_seconds; }
 
 /* The index of the grain of that id moving now, or -1. */
 static int moving_of(const coupling_t *c, long id) {

@@ -103,6 +103,11 @@ static void json_perf(FILE *out, const report_record_t *r) {
     snprintf(key, sizeof key, "%s_share", timing_stage_names[k]);
     json_number(out, key, share(r, r->timing.seconds[k]), ",");
   }
+  /* The grain stage's own computing, without its waits (coupling.h). */
+  json_number(out, "grains_work_share", share(r, r->grain_work_mean), ",");
+  json_number(out, "grains_root_work_share",
+              r->grain_work_root / (r->grain_work_mean > 0 ? r->ranks * r->grain_work_mean : NAN),
+              ",");
   json_number(out, "peak_rss_bytes", r->peak_rss, ",");
   json_number(out, "bytes_per_cell", r->peak_rss / r->cells, "");
   fprintf(out, "  },\n");

@@ -624,20 +624,24 @@ static int start_output(sim_t *s) {
 
 /* Collective: the root prints each rank's share of the grains, owned at
  * the end and integrated over the run (the owners step their own), the
- * contact clusters each stepped and the trajectory record each keeps (the
- * owners keep their grains'). */
+ * contact clusters each stepped, the seconds each spent computing for them
+ * and the trajectory record each keeps (the owners keep their grains'). */
 static void print_grain_load(const sim_t *s) {
   int owned;
   long integrated, clusters, *all = s->rank == 0 ? malloc(4 * (size_t)s->size * sizeof *all) : NULL;
-  int ready = s->rank != 0 || all; /* the root gathers only into a buffer it has */
+  double *work = s->rank == 0 ? malloc((size_t)s->size * sizeof *work) : NULL;
+  int ready = s->rank != 0 || (all && work); /* the root gathers only into buffers it has */
   MPI_Bcast(&ready, 1, MPI_INT, 0, s->comm);
   if (!ready) {
     free(all);
+    free(work);
     return;
   }
   coupling_load(s->grains, &owned, &integrated, &clusters);
   const long mine[4] = {owned, integrated, clusters, (long)trajectory_bytes(s->trajectory)};
   MPI_Gather(mine, 4, MPI_LONG, all, 4, MPI_LONG, 0, s->comm);
+  const double my_work = coupling_work_seconds(s->grains);
+  MPI_Gather(&my_work, 1, MPI_DOUBLE, work, 1, MPI_DOUBLE, 0, s->comm);
   if (s->rank != 0)
     return;
   printf("grains      owned per rank at the end:");
@@ -649,11 +653,15 @@ static void print_grain_load(const sim_t *s) {
   printf("; contact clusters stepped per rank:");
   for (int r = 0; r < s->size; ++r)
     printf(" %ld", all[4 * r + 2]);
+  printf("\ngrains      work per rank, its exchanges and their waits apart (s):");
+  for (int r = 0; r < s->size; ++r)
+    printf(" %.3g", work[r]);
   printf("\ntrajectory  record kept per rank at the end (kB):");
   for (int r = 0; r < s->size; ++r)
     printf(" %.1f", 1e-3 * (double)all[4 * r + 3]);
   printf("\n");
   free(all);
+  free(work);
 }
 
 int sim_run(sim_t *s) {
@@ -699,6 +707,10 @@ static void gather_perf(const sim_t *s, report_record_t *r) {
   MPI_Allreduce(s->timing.seconds, r->timing.seconds, STAGE_COUNT, MPI_DOUBLE, MPI_SUM, s->comm);
   for (int k = 0; k < STAGE_COUNT; ++k)
     r->timing.seconds[k] /= s->size;
+  const double work = s->grains ? coupling_work_seconds(s->grains) : 0.0;
+  MPI_Allreduce(&work, &r->grain_work_mean, 1, MPI_DOUBLE, MPI_SUM, s->comm);
+  r->grain_work_mean /= s->size;
+  r->grain_work_root = work; /* the record is the root's */
   const double mine = peak_rss();
   MPI_Allreduce(&mine, &r->peak_rss, 1, MPI_DOUBLE, MPI_SUM, s->comm);
 }
