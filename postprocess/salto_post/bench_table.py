@@ -48,6 +48,22 @@ def scene_table(bench):
     return "\n".join(lines)
 
 
+def grain_cost_table(bench):
+    """Markdown: the grains' part of a whole coupled step with 1 to 1000 grains;
+    a line saying so where the record predates those rows."""
+    rows = bench.get("grain_cost")
+    if not rows:
+        return "Not measured yet: this bench.json predates `make bench`'s `grain_cost` rows."
+    lines = ["| grains | ranks | cells along x | MLUPS (fluid cells) | grains' share of the step "
+             "| their own work | the root's part of it |",
+             "|--------|-------|------|------|------|------|------|"]
+    for r in rows:
+        lines.append(f"| {r['grains']} | {r['ranks']} | {r['cells_x']} | {r['mlups_fluid']:.2f} | "
+                     f"{r['grains_share']:.3f} | {r['grains_work_share']:.3f} | "
+                     f"{r['grains_root_work_share']:.2f} |")
+    return "\n".join(lines)
+
+
 def bandwidth_line(bench):
     """One sentence: the probe's in-place roofline on 1 and 2 ranks."""
     bw = {b["ranks"]: b for b in bench["bandwidth"]}
@@ -79,7 +95,8 @@ def main(argv=None):
     print(kernel_table(bench), end="\n\n")
     print(speedup_table(bench), end="\n\n")
     print(lbmpy_table(bench), end="\n\n")
-    print(scene_table(bench))
+    print(scene_table(bench), end="\n\n")
+    print(grain_cost_table(bench))
 
 
 if __name__ == "__main__":

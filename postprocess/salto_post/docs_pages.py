@@ -379,6 +379,7 @@ GENERATORS = {
     "float32_speedup": lambda r: bench_table.speedup_table(bench(r)) + "\n",
     "against_lbmpy": lambda r: bench_table.lbmpy_table(bench(r)) + "\n",
     "paper_step": lambda r: bench_table.scene_table(bench(r)) + "\n",
+    "grain_cost": lambda r: bench_table.grain_cost_table(bench(r)) + "\n",
     "snapshot_write": snapshot_write,
     "trade_best": trade_best,
     "trade_cost": trade_cost,

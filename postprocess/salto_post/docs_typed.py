@@ -93,7 +93,8 @@ ALLOWED = {
     "docs/grains.md": ["from 0.5005 to 0.51", "Re^0.687", "15 mm above the invert",
                        "slowed 101 times"],  # test_grain's exact 1/101
     "docs/outputs.md": ["ParaView 5.11"],
-    "docs/speed.md": ["2.4 GB of float64", "1.2 GB in float32"],  # the kernel box's size
+    "docs/speed.md": ["2.4 GB of float64", "1.2 GB in float32",  # the kernel box's size
+                      "1200 cells, 720 mm", "under 15% of the step"],  # the grain cost's scene, goal
     "docs/reliability.md": ["1500 kB"],  # the test's tmpfs
     "docs/coupling_update.md": ["first 0.25 s"],  # the command's duration
 }

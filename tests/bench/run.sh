@@ -2,8 +2,10 @@
 # make bench: memory bandwidth, the sweep's MLUPS per collision operator and
 # precision on 1 and 2 ranks against the roofline of its access pattern, a
 # whole step of the coarse and the full paper scene with where its time goes,
-# what the features a scene lacks cost it, the memory per cell, and the
-# snapshot write bandwidth on 2 ranks. Prints a table; writes build/bench.json.
+# what the features a scene lacks cost it, the memory per cell, the
+# snapshot write bandwidth on 2 ranks, the grain step alone and the grains'
+# part of a coupled step with 1 to 1000 grains. Prints a table; writes
+# build/bench.json.
 set -u
 BUILD=${BUILD:-build}
 MPIRUN=${SALTO_MPIRUN:-mpirun --oversubscribe --allow-run-as-root}
@@ -161,6 +163,31 @@ echo "== the grain step alone, no fluid (tests/bench/grains.c): 1, 100 and 1000 
 "$BUILD/bench_grains" 400 >"$OUT/grains.json" || exit 1
 cat "$OUT/grains.json"
 
+echo "== the grains' part of a whole coupled step: the bed-load conduit (input/bedload/bedload-q0.58-d10.ini) with 1, 100 and, 10 times as long, 1000 grains falling onto the bed, 40 steps on 1 and 2 ranks"
+printf '%-7s %5s %8s %8s %8s %10s %10s\n' grains ranks cells_x MLUPS grains "grain work" "root's work"
+scene=input/bedload/bedload-q0.58-d10.ini
+dt=$(sed -n 's/^dt = \([0-9.]*\) us/\1/p' $scene)
+# The 100 grains of the scene; its first alone; ten copies of its layer end to end.
+head -n 3 input/bedload/mobile_layer.csv >"$OUT/grains1.csv"
+cp input/bedload/mobile_layer.csv "$OUT/grains100.csv"
+python3 input/bedload/mobile_layer.py --copies 10 --out "$OUT/grains1000.csv" || exit 1
+cost_rows=""
+for n in 1 100 1000; do
+  nx=120; [ $n = 1000 ] && nx=1200
+  for np in 1 2; do
+    run="$OUT/grain-cost-$n-$np"
+    rm -rf "$run"
+    $MPIRUN -np $np "$BUILD/salto" $scene output.dir="$run" output.fields=false grid.cells_x=$nx \
+      grains.file="$OUT/grains$n.csv" "time.duration=$(calc "40 * $dt") us" diagnostics.check_interval=40 \
+      output.checkpoint_interval=0 >"$run.log" 2>&1 || { tail -3 "$run.log"; exit 1; }
+    s="$run/summary.json"
+    printf '%-7d %5d %8d %8s %8s %10s %10s\n' $n $np $nx "$(calc "$(field mlups "$s")")" \
+      "$(calc "$(field grains_share "$s")")" "$(calc "$(field grains_work_share "$s")")" \
+      "$(calc "$(field grains_root_work_share "$s")")"
+    cost_rows="$cost_rows{\"grains\": $n, \"ranks\": $np, \"cells_x\": $nx, \"mlups_fluid\": $(field mlups "$s"), \"grains_share\": $(field grains_share "$s"), \"grains_work_share\": $(field grains_work_share "$s"), \"grains_root_work_share\": $(field grains_root_work_share "$s"), \"sweeps_share\": $(field sweeps_share "$s"), \"halo_wait_share\": $(field halo_wait_share "$s")},"
+  done
+done
+
 {
   printf '{\n  "bandwidth": [%s, %s],\n' "$(cat "$OUT/bw1.json")" "$(cat "$OUT/bw2.json")"
   printf '  "kernels": [%s],\n' "${kernels%,}"
@@ -169,6 +196,7 @@ cat "$OUT/grains.json"
   printf '  "paper_scenes": [%s],\n' "${scenes%,}"
   printf '  "halo": [%s],\n' "${halo_rows%,}"
   printf '  "snapshot_write": %s,\n' "$(cat "$OUT/snapshots.json")"
-  printf '  "grain_step": %s\n}\n' "$(cat "$OUT/grains.json")"
+  printf '  "grain_step": %s,\n' "$(cat "$OUT/grains.json")"
+  printf '  "grain_cost": [%s]\n}\n' "${cost_rows%,}"
 } >"$json.tmp" && mv "$json.tmp" "$json"
 echo "wrote $json"

@@ -44,3 +44,11 @@ def test_scene_row_and_bandwidth_line():
 
 def test_lbmpy_row():
     assert bench_table.lbmpy_table(BENCH).splitlines()[2] == "| float64 | 1 | 66.0 | 60.0 | 1.10 | 65.8 |"
+
+
+def test_grain_cost_rows_and_a_record_without_them():
+    rows = [{"grains": 1000, "ranks": 2, "cells_x": 1200, "mlups_fluid": 3.456,
+             "grains_share": 0.5, "grains_work_share": 0.25, "grains_root_work_share": 0.52}]
+    table = bench_table.grain_cost_table({**BENCH, "grain_cost": rows})
+    assert table.splitlines()[2] == "| 1000 | 2 | 1200 | 3.46 | 0.500 | 0.250 | 0.52 |"
+    assert bench_table.grain_cost_table(BENCH).startswith("Not measured yet")
