@@ -48,8 +48,8 @@ enum { ACC = 6 };         /* fixed-point sums per grain: force, torque */
 enum { NEAR_MAX = 1024 }; /* cells along an axis within reach of a grain */
 static const double FIXED_SCALE = 1099511627776.0; /* 2^40 */
 
-/* Temporary mask values, only inside a mask update. */
-enum { CELL_GRAIN_BEFORE = 250, CELL_UNCOVERED = 251 };
+/* Temporary mask values, only inside a mask update or build_links. */
+enum { CELL_GRAIN_BEFORE = 250, CELL_UNCOVERED = 251, CELL_LISTED = 252 };
 
 /* A cell inside a grain, and the grain. */
 typedef struct {
@@ -62,6 +62,8 @@ typedef struct {
   int i;          /* direction into the grain */
   int grain;      /* index */
   double q;       /* where the link meets the grain's surface, from n, in units of c_i */
+  double r[3];    /* from the grain's centre to n's, nearest image (arm): the grain stays put
+                     until the links are rebuilt, and each half step's bounce needs it */
 } link_t;
 
 struct coupling_s {
@@ -230,9 +232,22 @@ static void surface_velocity(const grain_t *g, const double r[3], double u[3]) {
   u[2] = g->v[2] + g->w[0] * r[1] - g->w[1] * r[0];
 }
 
+/* llround(x) for |x| < 2^63, inlined: the remainder after trunc is exact,
+ * so the result is llround's, bit for bit (libm's call was a large part of
+ * a link's cost: six per link and half step). */
+static int64_t round_half_away(double x) {
+  double t = trunc(x);
+  const double rest = x - t;
+  if (rest >= 0.5)
+    t += 1.0;
+  else if (rest <= -0.5)
+    t -= 1.0;
+  return (int64_t)t;
+}
+
 static void add_fixed(coupling_t *c, int64_t *a, double v) {
   if (isfinite(v) && fabs(v) < FIXED_RANGE)
-    *a += (int64_t)llround(v * FIXED_SCALE);
+    *a += round_half_away(v * FIXED_SCALE);
   else
     c->diverged = 1;
 }
@@ -430,11 +445,10 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
   return rc;
 }
 
-/* Where the link from local cell l along c_i first meets grain g's surface,
- * in (0, 1] of c_i (l outside, l + c_i inside). */
-static double surface_fraction(const coupling_t *c, const int l[3], int i, const grain_t *g) {
-  double r[3];
-  arm(c->d, l, g->x, r);
+/* Where the link along c_i from the cell at arm r from grain g's centre
+ * first meets its surface, in (0, 1] of c_i (the cell outside, the cell
+ * along c_i inside). */
+static double surface_fraction(const double r[3], int i, const grain_t *g) {
   const double cc = lb_c[i][0] * lb_c[i][0] + lb_c[i][1] * lb_c[i][1] + lb_c[i][2] * lb_c[i][2];
   const double rc = r[0] * lb_c[i][0] + r[1] * lb_c[i][1] + r[2] * lb_c[i][2];
   const double rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] - g->radius * g->radius;
@@ -450,7 +464,9 @@ static int cmp_grain_cell(const void *a, const void *b) {
 /* The links from owned fluid cells into grains, grouped by cell; each
  * link's grain is the one update_mask marked its cell for (looked up by
  * cell: asking every grain per link cost the step most of its time with
- * many grains). */
+ * many grains; a cursor per direction into the cells sorted, since the
+ * fluid cells come in order and so do their neighbours along each
+ * direction). */
 static int build_links(coupling_t *c) {
   field_t *fd = lbm_field(c->lb);
   CHECK(grow((void **)&c->by_cell, &c->capby_cell, c->ncells + 1, sizeof *c->by_cell));
@@ -458,9 +474,13 @@ static int build_links(coupling_t *c) {
     c->by_cell[q] = (grain_cell_t){.n = c->cells[q], .grain = c->cell_grain[q]};
   if (c->ncells > 1)
     qsort(c->by_cell, c->ncells, sizeof *c->by_cell, cmp_grain_cell);
+  /* The owned fluid cells beside them, each listed once (marked while
+   * listed): a surface cell borders several of a grain's cells, and sorting
+   * the repeats cost more than the links. */
   c->nfresh = 0;
-  for (size_t q = 0; q < c->ncells; ++q)
-    for (int j = 1; j < LB_Q; ++j) {
+  int rc = SALTO_OK;
+  for (size_t q = 0; q < c->ncells && !rc; ++q)
+    for (int j = 1; j < LB_Q && !rc; ++j) {
       const size_t n = c->cells[q] + fd->off[j];
       if (n >= fd->ncell || fd->solid[n] != CELL_FLUID)
         continue;
@@ -468,29 +488,37 @@ static int build_links(coupling_t *c) {
       local_of(fd, n, l);
       if (!owned(fd, l))
         continue;
-      CHECK(grow((void **)&c->fresh, &c->capfresh, c->nfresh + 1, sizeof *c->fresh));
-      c->fresh[c->nfresh++] = n;
+      rc = grow((void **)&c->fresh, &c->capfresh, c->nfresh + 1, sizeof *c->fresh);
+      if (!rc) {
+        fd->solid[n] = CELL_LISTED;
+        c->fresh[c->nfresh++] = n;
+      }
     }
+  for (size_t q = 0; q < c->nfresh; ++q)
+    fd->solid[c->fresh[q]] = CELL_FLUID;
+  if (rc)
+    return rc;
   if (c->nfresh > 1) /* qsort of a NULL array, none yet, is undefined */
     qsort(c->fresh, c->nfresh, sizeof *c->fresh, cmp_size);
   c->nlinks = 0;
+  size_t at[LB_Q] = {0};
   for (size_t q = 0; q < c->nfresh; ++q) {
     const size_t n = c->fresh[q];
-    if (q > 0 && n == c->fresh[q - 1])
-      continue;
     for (int i = 1; i < LB_Q; ++i) {
       const size_t m = n + fd->off[i];
       if (fd->solid[m] != CELL_GRAIN)
         continue;
-      const grain_cell_t key = {.n = m};
-      const grain_cell_t *in = bsearch(&key, c->by_cell, c->ncells, sizeof key, cmp_grain_cell);
-      assert(in); /* marked cells are inside a moving grain */
-      const int k = in->grain;
+      while (at[i] < c->ncells && c->by_cell[at[i]].n < m)
+        ++at[i];
+      assert(at[i] < c->ncells && c->by_cell[at[i]].n == m); /* marked cells are inside a moving grain */
+      const int k = c->by_cell[at[i]].grain;
       CHECK(grow((void **)&c->links, &c->caplinks, c->nlinks + 1, sizeof *c->links));
       int ln[3];
       local_of(fd, n, ln);
-      c->links[c->nlinks++] = (link_t){.n = n, .i = i, .grain = k,
-                                       .q = surface_fraction(c, ln, i, &c->g[k])};
+      link_t *lk = &c->links[c->nlinks++];
+      *lk = (link_t){.n = n, .i = i, .grain = k};
+      arm(c->d, ln, c->g[k].x, lk->r);
+      lk->q = surface_fraction(lk->r, i, &c->g[k]);
     }
   }
   return SALTO_OK;
@@ -562,27 +590,27 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
   field_t *fd = lbm_field(c->lb);
   double out[MAX_CELL_LINKS], in[MAX_CELL_LINKS], u[MAX_CELL_LINKS][3], r[MAX_CELL_LINKS][3];
   double returned = 0.0, weight = 0.0;
+  const int diffuse = c->o.bounce == COUPLING_DIFFUSE;
   const size_t count = last - first;
   for (size_t q = 0; q < count; ++q) {
     const link_t *k = &c->links[first + q];
     const grain_t *g = &c->g[k->grain];
     const double at = c->o.interpolate ? k->q : 0.5; /* the wall along the link */
-    int l[3];
-    local_of(fd, k->n, l);
-    arm(c->d, l, g->x, r[q]);
     for (int a = 0; a < 3; ++a)
-      r[q][a] += at * lb_c[k->i][a];
+      r[q][a] = k->r[a] + at * lb_c[k->i][a];
     surface_velocity(g, r[q], u[q]);
     out[q] = fd->f[field_post(fd, odd, k->n, k->i)] + lb_w[k->i];
     const double cu = lb_c[k->i][0] * u[q][0] + lb_c[k->i][1] * u[q][1] + lb_c[k->i][2] * u[q][2];
     in[q] = returning(c, odd, k, out[q], 6.0 * lb_w[k->i] * cu);
-    returned += in[q];
-    weight += equilibrium_1(lb_opp[k->i], u[q]);
+    if (diffuse) {
+      returned += in[q];
+      weight += equilibrium_1(lb_opp[k->i], u[q]);
+    }
   }
-  const double rho_bar = c->o.bounce == COUPLING_DIFFUSE ? returned / weight : 0.0;
+  const double rho_bar = diffuse ? returned / weight : 0.0;
   for (size_t q = 0; q < count; ++q) {
     const link_t *k = &c->links[first + q];
-    if (c->o.bounce == COUPLING_DIFFUSE)
+    if (diffuse)
       in[q] = rho_bar * equilibrium_1(lb_opp[k->i], u[q]);
     fd->f[field_back(fd, odd, k->n, k->i)] = (lb_real_t)(in[q] - lb_w[k->i]);
     double p[3];
