@@ -627,41 +627,41 @@ static int start_output(sim_t *s) {
  * contact clusters each stepped, the seconds each spent computing for them
  * and the trajectory record each keeps (the owners keep their grains'). */
 static void print_grain_load(const sim_t *s) {
+  enum { LOADS = 5 }; /* owned, integrated, clusters, trajectory bytes, work seconds */
   int owned;
-  long integrated, clusters, *all = s->rank == 0 ? malloc(4 * (size_t)s->size * sizeof *all) : NULL;
-  double *work = s->rank == 0 ? malloc((size_t)s->size * sizeof *work) : NULL;
-  int ready = s->rank != 0 || (all && work); /* the root gathers only into buffers it has */
+  long integrated, clusters;
+  /* Doubles for all: the counts are exact in them. */
+  double *all = s->rank == 0 ? malloc(LOADS * (size_t)s->size * sizeof *all) : NULL;
+  int ready = s->rank != 0 || all; /* the root gathers only into a buffer it has */
   MPI_Bcast(&ready, 1, MPI_INT, 0, s->comm);
   if (!ready) {
     free(all);
-    free(work);
     return;
   }
   coupling_load(s->grains, &owned, &integrated, &clusters);
-  const long mine[4] = {owned, integrated, clusters, (long)trajectory_bytes(s->trajectory)};
-  MPI_Gather(mine, 4, MPI_LONG, all, 4, MPI_LONG, 0, s->comm);
-  const double my_work = coupling_work_seconds(s->grains);
-  MPI_Gather(&my_work, 1, MPI_DOUBLE, work, 1, MPI_DOUBLE, 0, s->comm);
+  const double mine[LOADS] = {owned, (double)integrated, (double)clusters,
+                              (double)trajectory_bytes(s->trajectory),
+                              coupling_work_seconds(s->grains)};
+  MPI_Gather(mine, LOADS, MPI_DOUBLE, all, LOADS, MPI_DOUBLE, 0, s->comm);
   if (s->rank != 0)
     return;
   printf("grains      owned per rank at the end:");
   for (int r = 0; r < s->size; ++r)
-    printf(" %ld", all[4 * r]);
+    printf(" %.0f", all[LOADS * r]);
   printf("; grain steps integrated per rank:");
   for (int r = 0; r < s->size; ++r)
-    printf(" %ld", all[4 * r + 1]);
+    printf(" %.0f", all[LOADS * r + 1]);
   printf("; contact clusters stepped per rank:");
   for (int r = 0; r < s->size; ++r)
-    printf(" %ld", all[4 * r + 2]);
+    printf(" %.0f", all[LOADS * r + 2]);
   printf("\ngrains      work per rank, its exchanges and their waits apart (s):");
   for (int r = 0; r < s->size; ++r)
-    printf(" %.3g", work[r]);
+    printf(" %.3g", all[LOADS * r + 4]);
   printf("\ntrajectory  record kept per rank at the end (kB):");
   for (int r = 0; r < s->size; ++r)
-    printf(" %.1f", 1e-3 * (double)all[4 * r + 3]);
+    printf(" %.1f", 1e-3 * all[LOADS * r + 3]);
   printf("\n");
   free(all);
-  free(work);
 }
 
 int sim_run(sim_t *s) {
