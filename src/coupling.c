@@ -52,12 +52,6 @@ static const double FIXED_SCALE = 1099511627776.0; /* 2^40 */
 /* Temporary mask values, only inside a mask update or build_links. */
 enum { CELL_GRAIN_BEFORE = 250, CELL_UNCOVERED = 251, CELL_LISTED = 252 };
 
-/* A cell inside a grain, and the grain. */
-typedef struct {
-  size_t n;
-  int grain;
-} grain_cell_t;
-
 typedef struct {
   size_t n;       /* fluid cell */
   int i;          /* direction into the grain */
@@ -102,13 +96,12 @@ struct coupling_s {
   double *last_force, *ringing;
   long *changes;
   long step;
-  /* Cells inside a grain, local indices (ghosts included); the same with
-   * their grains, sorted by cell (build_links' scratch). */
+  /* Cells inside a grain, local indices (ghosts included), and per local
+   * cell the grain update_mask marked it for (meaningful only where the mask
+   * is CELL_GRAIN; 4 bytes a cell, only in a scene with grains): a link
+   * finds its grain from its cell, with no search. */
   size_t *cells, ncells, capcells;
-  int *cell_grain;
-  size_t capcell_grain;
-  grain_cell_t *by_cell;
-  size_t capby_cell;
+  int32_t *grain_at;
   size_t *fresh;           /* owned scratch: candidates, uncovered cells */
   size_t nfresh, capfresh;
   link_t *links;
@@ -151,10 +144,13 @@ static int owned(const field_t *fd, const int l[3]) {
 
 /* Nearest-image separation along axis a of global coordinate p from c. */
 static double separation(const decomp_t *d, int a, double p, double c) {
-  double s = p - c;
-  if (d->periodic[a])
-    s -= d->n[a] * round(s / d->n[a]);
-  return s;
+  const double s = p - c;
+  if (!d->periodic[a])
+    return s;
+  /* round() is a libm call and most separations are within half the period,
+   * where it is 0: skipping it there gives the same bits. */
+  const double periods = s / d->n[a];
+  return fabs(periods) < 0.5 ? s : s - d->n[a] * round(periods);
 }
 
 /* Global coordinate of local one l along a, wrapped; -1 where none. */
@@ -282,11 +278,6 @@ static int near_axis(const coupling_t *c, const grain_t *g, int a, int *list) {
   return m;
 }
 
-static int cmp_size(const void *a, const void *b) {
-  const size_t x = *(const size_t *)a, y = *(const size_t *)b;
-  return (x > y) - (x < y);
-}
-
 /* A cell's full populations for the coming step. */
 static void next_populations(const field_t *fd, int odd, size_t n, double f[LB_Q]) {
   for (int k = 0; k < LB_Q; ++k)
@@ -374,9 +365,11 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
     const grain_t *g = &c->g[k];
     int *lx = c->axis_list[0], *ly = c->axis_list[1], *lz = c->axis_list[2];
     const int mx = near_axis(c, g, 0, lx), my = near_axis(c, g, 1, ly), mz = near_axis(c, g, 2, lz);
+    /* Room for the grain's whole box at once: one grow per grain, not per cell. */
+    rc = grow((void **)&c->cells, &c->capcells, c->ncells + (size_t)mx * my * mz, sizeof *c->cells);
     for (int a = 0; a < mx && !rc; ++a)
-      for (int b = 0; b < my && !rc; ++b)
-        for (int e = 0; e < mz && !rc; ++e) {
+      for (int b = 0; b < my; ++b)
+        for (int e = 0; e < mz; ++e) {
           const int l[3] = {lx[a], ly[b], lz[e]};
           const size_t n = field_index(fd, l[0], l[1], l[2]);
           double r[3];
@@ -392,27 +385,21 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
             add_momentum(c, c->cover, k, p, r);
           }
           fd->solid[n] = CELL_GRAIN; /* by the first grain that holds it, as grain_of_cell */
-          rc = grow((void **)&c->cells, &c->capcells, c->ncells + 1, sizeof *c->cells);
-          if (!rc)
-            rc = grow((void **)&c->cell_grain, &c->capcell_grain, c->ncells + 1,
-                      sizeof *c->cell_grain);
-          if (!rc) {
-            c->cell_grain[c->ncells] = k;
-            c->cells[c->ncells++] = n;
-          }
+          c->grain_at[n] = k;
+          c->cells[c->ncells++] = n;
         }
   }
   memset(c->entering, 0, (size_t)c->n * sizeof *c->entering);
   /* Cells left behind: marked first, refilled once all their neighbours are known. */
   c->nfresh = 0;
+  if (!rc)
+    rc = grow((void **)&c->fresh, &c->capfresh, before, sizeof *c->fresh);
   for (size_t q = 0; q < before && !rc; ++q) {
     const size_t n = old[q];
     if (fd->solid[n] != CELL_GRAIN_BEFORE)
       continue;
     fd->solid[n] = CELL_UNCOVERED;
-    rc = grow((void **)&c->fresh, &c->capfresh, c->nfresh + 1, sizeof *c->fresh);
-    if (!rc)
-      c->fresh[c->nfresh++] = n;
+    c->fresh[c->nfresh++] = n;
   }
   free(old);
   for (size_t q = 0; q < c->nfresh && !rc; ++q) {
@@ -458,72 +445,58 @@ static double surface_fraction(const double r[3], int i, const grain_t *g) {
   return fmin(1.0, fmax(q, 1e-6));
 }
 
-static int cmp_grain_cell(const void *a, const void *b) {
-  const size_t x = ((const grain_cell_t *)a)->n, y = ((const grain_cell_t *)b)->n;
-  return (x > y) - (x < y);
-}
-
-/* The links from owned fluid cells into grains, grouped by cell; each
- * link's grain is the one update_mask marked its cell for (looked up by
- * cell: asking every grain per link cost the step most of its time with
- * many grains; a cursor per direction into the cells sorted, since the
- * fluid cells come in order and so do their neighbours along each
- * direction). */
+/* The links from owned fluid cells into grains, grouped by cell, the cells
+ * in index order; each link's grain is the one update_mask marked its cell
+ * for (grain_at). The fluid cells beside the grains are marked while listed
+ * (a surface cell borders several of a grain's cells) and then found in
+ * index order by scanning the mask between the first and the last of them:
+ * a scan of bytes costs less than sorting them. */
 static int build_links(coupling_t *c) {
   field_t *fd = lbm_field(c->lb);
-  CHECK(grow((void **)&c->by_cell, &c->capby_cell, c->ncells + 1, sizeof *c->by_cell));
+  /* Each pair of a grain cell and an owned fluid neighbour is one link. */
+  size_t nlinks = 0, lo = fd->ncell, hi = 0;
   for (size_t q = 0; q < c->ncells; ++q)
-    c->by_cell[q] = (grain_cell_t){.n = c->cells[q], .grain = c->cell_grain[q]};
-  if (c->ncells > 1)
-    qsort(c->by_cell, c->ncells, sizeof *c->by_cell, cmp_grain_cell);
-  /* The owned fluid cells beside them, each listed once (marked while
-   * listed): a surface cell borders several of a grain's cells, and sorting
-   * the repeats cost more than the links. */
-  c->nfresh = 0;
-  int rc = SALTO_OK;
-  for (size_t q = 0; q < c->ncells && !rc; ++q)
-    for (int j = 1; j < LB_Q && !rc; ++j) {
+    for (int j = 1; j < LB_Q; ++j) {
       const size_t n = c->cells[q] + fd->off[j];
-      if (n >= fd->ncell || fd->solid[n] != CELL_FLUID)
+      if (n >= fd->ncell || (fd->solid[n] != CELL_FLUID && fd->solid[n] != CELL_LISTED))
         continue;
-      int l[3];
-      local_of(fd, n, l);
-      if (!owned(fd, l))
-        continue;
-      rc = grow((void **)&c->fresh, &c->capfresh, c->nfresh + 1, sizeof *c->fresh);
-      if (!rc) {
+      if (fd->solid[n] == CELL_FLUID) {
+        int l[3];
+        local_of(fd, n, l);
+        if (!owned(fd, l))
+          continue;
         fd->solid[n] = CELL_LISTED;
-        c->fresh[c->nfresh++] = n;
+        lo = n < lo ? n : lo;
+        hi = n > hi ? n : hi;
       }
+      ++nlinks;
     }
-  for (size_t q = 0; q < c->nfresh; ++q)
-    fd->solid[c->fresh[q]] = CELL_FLUID;
-  if (rc)
-    return rc;
-  if (c->nfresh > 1) /* qsort of a NULL array, none yet, is undefined */
-    qsort(c->fresh, c->nfresh, sizeof *c->fresh, cmp_size);
+  const int rc = grow((void **)&c->links, &c->caplinks, nlinks, sizeof *c->links);
   c->nlinks = 0;
-  size_t at[LB_Q] = {0};
-  for (size_t q = 0; q < c->nfresh; ++q) {
-    const size_t n = c->fresh[q];
+  for (size_t n = lo; n <= hi; ++n) {
+    const uint8_t *next = memchr(&fd->solid[n], CELL_LISTED, hi + 1 - n);
+    if (!next)
+      break;
+    n = (size_t)(next - fd->solid);
+    fd->solid[n] = CELL_FLUID;
+    if (rc)
+      continue; /* only the marks to clear */
+    int ln[3];
+    local_of(fd, n, ln);
     for (int i = 1; i < LB_Q; ++i) {
       const size_t m = n + fd->off[i];
       if (fd->solid[m] != CELL_GRAIN)
         continue;
-      while (at[i] < c->ncells && c->by_cell[at[i]].n < m)
-        ++at[i];
-      assert(at[i] < c->ncells && c->by_cell[at[i]].n == m); /* marked cells are inside a moving grain */
-      const int k = c->by_cell[at[i]].grain;
-      CHECK(grow((void **)&c->links, &c->caplinks, c->nlinks + 1, sizeof *c->links));
-      int ln[3];
-      local_of(fd, n, ln);
+      assert(c->nlinks < nlinks);
+      const int k = c->grain_at[m];
       link_t *lk = &c->links[c->nlinks++];
       *lk = (link_t){.n = n, .i = i, .grain = k};
       arm(c->d, ln, c->g[k].x, lk->r);
       lk->q = surface_fraction(lk->r, i, &c->g[k]);
     }
   }
-  return SALTO_OK;
+  assert(rc || c->nlinks == nlinks);
+  return rc;
 }
 
 /* ---- the bounce-back ---- */
@@ -1625,6 +1598,8 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
   c->entering = calloc(un, sizeof *c->entering);
   c->held = calloc(un, sizeof *c->held);
   c->moving = malloc(un * sizeof *c->moving);
+  if (n > 0)
+    c->grain_at = malloc(lbm_field(lb)->ncell * sizeof *c->grain_at);
   c->acc = calloc(2 * ACC * un, sizeof *c->acc);
   c->cover = c->acc ? c->acc + ACC * un : NULL;
   c->sum = calloc(2 * ACC * un, sizeof *c->sum);
@@ -1636,7 +1611,8 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
     c->changes[k] = -1; /* no force yet to compare with */
   int rc = c->all && c->g && c->status && c->entering && c->held && c->moving && c->acc && c->sum &&
                    c->reservoir && c->last_force && c->ringing && c->changes && c->slab_x0 &&
-                   c->slab_nx && c->role && c->owner && c->cluster && c->stepper
+                   c->slab_nx && c->role && c->owner && c->cluster && c->stepper &&
+                   (n == 0 || c->grain_at)
                ? SALTO_OK
                : err_set(SALTO_ERR_SYSTEM, "out of memory for %d grains", n);
   if (!rc) {
@@ -1686,8 +1662,7 @@ void coupling_free(coupling_t **c) {
   free(p->ringing);
   free(p->changes);
   free(p->cells);
-  free(p->cell_grain);
-  free(p->by_cell);
+  free(p->grain_at);
   free(p->fresh);
   free(p->links);
   free(p->log);
