@@ -250,16 +250,28 @@ static void add_fixed(coupling_t *c, int64_t *a, double v) {
     c->diverged = 1;
 }
 
-/* Adds momentum p at arm r to grain k's share in sums (force and torque). */
-static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
-                         const double r[3]) {
+/* Adds force p and torque t to grain k's share in sums. */
+static void add_exchange(coupling_t *c, int64_t *sums, int k, const double p[3],
+                         const double t[3]) {
   int64_t *a = &sums[ACC * k];
-  const double t[3] = {r[1] * p[2] - r[2] * p[1], r[2] * p[0] - r[0] * p[2],
-                       r[0] * p[1] - r[1] * p[0]};
   for (int q = 0; q < 3; ++q) {
     add_fixed(c, &a[q], p[q]);
     add_fixed(c, &a[3 + q], t[q]);
   }
+}
+
+static void cross(const double r[3], const double p[3], double t[3]) {
+  t[0] = r[1] * p[2] - r[2] * p[1];
+  t[1] = r[2] * p[0] - r[0] * p[2];
+  t[2] = r[0] * p[1] - r[1] * p[0];
+}
+
+/* Adds momentum p at arm r to grain k's share in sums (force and torque). */
+static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
+                         const double r[3]) {
+  double t[3];
+  cross(r, p, t);
+  add_exchange(c, sums, k, p, t);
 }
 
 /* ---- the mask ---- */
@@ -560,7 +572,11 @@ static void equilibrate_cell(coupling_t *c, int odd, size_t first, size_t last) 
   add_momentum(c, c->acc, k, p, r);
 }
 
-/* The links of one cell, [first, last): bounce back, then exchange. */
+/* The links of one cell, [first, last): bounce back, then exchange. A run
+ * of the cell's links into one grain is summed in double and added to the
+ * fixed-point sums once (the conversion was most of a link's cost): the cell
+ * is one rank's and its links come in the order of their directions, so the
+ * sum is still the same on any number of ranks. */
 static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
   field_t *fd = lbm_field(c->lb);
   double out[MAX_CELL_LINKS], in[MAX_CELL_LINKS], u[MAX_CELL_LINKS][3], r[MAX_CELL_LINKS][3];
@@ -583,18 +599,28 @@ static void bounce_cell(coupling_t *c, int odd, size_t first, size_t last) {
     }
   }
   const double rho_bar = diffuse ? returned / weight : 0.0;
+  double force[3] = {0}, torque[3] = {0};
   for (size_t q = 0; q < count; ++q) {
     const link_t *k = &c->links[first + q];
     if (diffuse)
       in[q] = rho_bar * equilibrium_1(lb_opp[k->i], u[q]);
     fd->f[field_back(fd, odd, k->n, k->i)] = (lb_real_t)(in[q] - lb_w[k->i]);
-    double p[3];
+    double p[3], t[3];
     for (int a = 0; a < 3; ++a) {
       p[a] = (out[q] + in[q] - 2.0 * lb_w[k->i]) * lb_c[k->i][a];
       if (c->o.exchange == EXCHANGE_GALILEAN)
         p[a] -= u[q][a] * (out[q] - in[q]);
     }
-    add_momentum(c, c->acc, k->grain, p, r[q]);
+    cross(r[q], p, t);
+    for (int a = 0; a < 3; ++a) {
+      force[a] += p[a];
+      torque[a] += t[a];
+    }
+    if (q + 1 == count || k[1].grain != k->grain) {
+      add_exchange(c, c->acc, k->grain, force, torque);
+      for (int a = 0; a < 3; ++a)
+        force[a] = torque[a] = 0.0;
+    }
   }
   if (c->o.bounce == COUPLING_HDBB)
     equilibrate_cell(c, odd, first, last);
