@@ -189,8 +189,12 @@ def plot(records, reference, out):
     if reference:
         hr, ur = sp.read_profile_csv(reference)
         ax.plot(ur, hr * 1e3, "k-", lw=1.5, label=f"inflow profile ({pathlib.Path(reference).name})")
-    colours = matplotlib.colormaps["viridis"](np.linspace(0, 0.85, len(records)))
-    for r, colour in zip(records, colours):
+    # A handful of snapshots leaves the largest eddies in the profile: where
+    # some runs have mean.h5's average over every step pair, only those are drawn.
+    averaged = [r for r in records if r.get("profile_source") == "mean.h5"]
+    drawn = averaged or records
+    colours = matplotlib.colormaps["viridis"](np.linspace(0, 0.85, len(drawn)))
+    for r, colour in zip(drawn, colours):
         h = np.array(r["profile"]["h_mm"])
         u = np.array([np.nan if v is None else v for v in r["profile"]["u"]])
         # The records made before mean.h5 have their profiles from snapshots.
