@@ -86,10 +86,15 @@ typedef struct {
 
 void grain_history_free(grain_history_t *h);
 
+/* The bed spheres sorted into a grid for the contact search (grain.c). */
+typedef struct grain_bed_s grain_bed_t;
+
 /* What a grain can hit besides other grains; every pointer is borrowed. */
 typedef struct {
   const geometry_sphere_t *spheres; /* fixed (the bed), immovable */
   int nspheres;
+  const grain_bed_t *bed; /* the spheres' grid (grain_bed_build); NULL: each grain_step
+                             builds its own, O(nspheres) */
   double pipe_radius;     /* inner cylinder along x; <= 0: no pipe */
   double pipe_axis[2];    /* (y, z) of its axis */
   double period_x;        /* periodic length along x (nearest image); 0: not periodic */
@@ -104,6 +109,12 @@ typedef struct {
  * sides are open (the caller closes those that are walls). */
 grain_world_t grain_world_from_box(const geometry_box_t *box, const geometry_sphere_t *spheres,
                                    int nspheres);
+
+/* The grid of world's spheres, for a world whose spheres stay put and that
+ * many steps share (set it as world->bed); grain_bed_free. Fails with
+ * SALTO_ERR_SYSTEM (out of memory). */
+int grain_bed_build(const grain_world_t *world, grain_bed_t **bed);
+void grain_bed_free(grain_bed_t *bed);
 
 enum { GRAIN_PARTNER_GRAIN = 0, GRAIN_PARTNER_SPHERE = 1, GRAIN_PARTNER_WALL = 2,
        GRAIN_PARTNER_SIDE = 3 /* a closed side of the box */ };

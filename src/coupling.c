@@ -73,6 +73,8 @@ struct coupling_s {
   int *entering;           /* owned: released in this step (its volume's fluid is not its momentum) */
   unsigned char *held;     /* owned scratch: due grains held back, their place taken (release) */
   grain_t *moving;         /* owned: scratch for grain_step */
+  grain_bed_t *bed;        /* owned: the world's spheres' grid, o.world.bed, built once:
+                              a cluster's step then costs what it reaches, not the bed */
   /* Ownership (see "ownership" below): this rank's role for each grain
    * (ROLE_*), each grain's owner as the root last heard (root), its contact
    * cluster in this update (the index of the cluster's lowest-id grain) and
@@ -1642,6 +1644,10 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
                ? SALTO_OK
                : err_set(SALTO_ERR_SYSTEM, "out of memory for %d grains", n);
   if (!rc) {
+    rc = grain_bed_build(&c->o.world, &c->bed);
+    c->o.world.bed = c->bed;
+  }
+  if (!rc) {
     memcpy(c->all, g, (size_t)n * sizeof *g);
     qsort(c->all, (size_t)n, sizeof *c->all, by_id);
     /* A waiting grain's state is the one it will be released with, so that a
@@ -1672,6 +1678,7 @@ void coupling_free(coupling_t **c) {
   free(p->entering);
   free(p->held);
   free(p->moving);
+  grain_bed_free(p->bed);
   free(p->slab_x0);
   free(p->slab_nx);
   free(p->role);

@@ -335,7 +335,10 @@ static void drift(body_t *b, double dt) {
  * sorted by object index (grains in id order, then spheres by index), the
  * order of the direct scan, so the results are bitwise those of the scan.
  * Objects: 0..n-1 the grains in id order, n.. the bed spheres. x periodic:
- * the grid spans the period, its cells wrap. */
+ * the grid spans the period, its cells wrap. The grains' grid is built for
+ * each pass; the spheres never move and have a grid of their own, built
+ * once for the world (grain_bed_t), so a pass costs what its grains reach
+ * and not the whole bed (most clusters are one grain). */
 typedef struct {
   double c[3], w[3]; /* centre and half-widths */
 } box_t;
@@ -349,7 +352,6 @@ typedef struct {
   int *start, *item;        /* cell c holds item[start[c] .. start[c + 1]) */
   size_t ncells, nitems_cap;
   int *stamp, stamp_now;    /* an object's last query, to list it once */
-  int *cand, ncand;         /* the last query's partners, sorted */
 } grid_t;
 
 /* Not more cells than a few per object: a sparse scene keeps a small grid. */
@@ -359,7 +361,6 @@ static void grid_free(grid_t *gr) {
   free(gr->start);
   free(gr->item);
   free(gr->stamp);
-  free(gr->cand);
   *gr = (grid_t){0};
 }
 
@@ -382,13 +383,14 @@ static void grid_span(const grid_t *gr, const box_t *b, int a, int *first, int *
   *first = i0, *count = i1 - i0 + 1;
 }
 
-/* Calls visit(gr, cell, k, ctx) for each cell of object k's box once. */
-typedef void (*grid_visit_fn)(grid_t *gr, size_t cell, int k, void *ctx);
+/* Calls visit(gr, cell, k, ctx) for each cell of box b once. */
+typedef void (*grid_visit_fn)(const grid_t *gr, size_t cell, int k, void *ctx);
 
-static void grid_cells(grid_t *gr, int k, grid_visit_fn visit, void *ctx) {
+static void grid_cells_of(const grid_t *gr, const box_t *b, int k, grid_visit_fn visit,
+                          void *ctx) {
   int first[3], count[3];
   for (int a = 0; a < 3; ++a)
-    grid_span(gr, &gr->box[k], a, &first[a], &count[a]);
+    grid_span(gr, b, a, &first[a], &count[a]);
   for (int i = 0; i < count[0]; ++i)
     for (int j = 0; j < count[1]; ++j)
       for (int l = 0; l < count[2]; ++l) {
@@ -398,12 +400,17 @@ static void grid_cells(grid_t *gr, int k, grid_visit_fn visit, void *ctx) {
       }
 }
 
-static void visit_count(grid_t *gr, size_t cell, int k, void *ctx) {
+/* The same for each cell of object k's box. */
+static void grid_cells(const grid_t *gr, int k, grid_visit_fn visit, void *ctx) {
+  grid_cells_of(gr, &gr->box[k], k, visit, ctx);
+}
+
+static void visit_count(const grid_t *gr, size_t cell, int k, void *ctx) {
   (void)k, (void)ctx;
   gr->start[cell + 1]++;
 }
 
-static void visit_fill(grid_t *gr, size_t cell, int k, void *ctx) {
+static void visit_fill(const grid_t *gr, size_t cell, int k, void *ctx) {
   int *next = ctx;
   gr->item[next[cell]++] = k;
 }
@@ -444,13 +451,11 @@ static int grid_build(grid_t *gr, const box_t *box, int nobj, double size,
   gr->start = calloc(gr->ncells + 1, sizeof *gr->start);
   if (gr->nobj < nobj) {
     free(gr->stamp);
-    free(gr->cand);
     gr->stamp = calloc((size_t)nobj, sizeof *gr->stamp);
-    gr->cand = malloc((size_t)nobj * sizeof *gr->cand);
     gr->stamp_now = 0;
   }
   gr->nobj = nobj;
-  if (!gr->start || !gr->stamp || !gr->cand)
+  if (!gr->start || !gr->stamp)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the contact grid");
   for (int k = 0; k < nobj; ++k)
     grid_cells(gr, k, visit_count, NULL);
@@ -485,13 +490,18 @@ static int boxes_overlap(const grid_t *gr, const box_t *a, const box_t *b) {
   return 1;
 }
 
-static void visit_query(grid_t *gr, size_t cell, int k, void *ctx) {
-  (void)ctx;
+/* A query's partners: cand[0 .. n), sorted. */
+typedef struct {
+  int *cand, n;
+} cand_list_t;
+
+static void visit_query(const grid_t *gr, size_t cell, int k, void *ctx) {
+  cand_list_t *out = ctx;
   for (int q = gr->start[cell]; q < gr->start[cell + 1]; ++q) {
     const int j = gr->item[q];
     if (j > k && gr->stamp[j] != gr->stamp_now && boxes_overlap(gr, &gr->box[k], &gr->box[j])) {
       gr->stamp[j] = gr->stamp_now;
-      gr->cand[gr->ncand++] = j;
+      out->cand[out->n++] = j;
     }
   }
 }
@@ -501,25 +511,16 @@ static int int_cmp(const void *pa, const void *pb) {
   return (a > b) - (a < b);
 }
 
-/* The objects after k whose boxes overlap k's, sorted, in gr->cand. */
-static void grid_query(grid_t *gr, int k) {
-  gr->ncand = 0;
+/* The objects after k whose boxes overlap k's, sorted, in out (emptied). */
+static void grid_query(grid_t *gr, int k, cand_list_t *out) {
+  out->n = 0;
   if (++gr->stamp_now == INT_MAX) { /* wrapped: start the stamps afresh */
     memset(gr->stamp, 0, (size_t)gr->nobj * sizeof *gr->stamp);
     gr->stamp_now = 1;
   }
-  grid_cells(gr, k, visit_query, NULL);
-  qsort(gr->cand, (size_t)gr->ncand, sizeof *gr->cand, int_cmp);
+  grid_cells(gr, k, visit_query, out);
+  qsort(out->cand, (size_t)out->n, sizeof *out->cand, int_cmp);
 }
-
-/* What the passes share: the boxes of the grains (in id order) and of the bed
- * spheres, and the grid over them. */
-typedef struct {
-  box_t *box;
-  grid_t grid;
-  double size;  /* the largest body's diameter */
-  double margin; /* boxes are this much wider, so round-off cannot drop a pair */
-} search_t;
 
 /* A box from x over the straight path x + u t, t in [0, dt], widened by w. */
 static void path_box(box_t *b, const double x[3], const double u[3], double dt, double w) {
@@ -535,11 +536,113 @@ static void ball_box(box_t *b, const double x[3], double w) {
     b->c[k] = x[k], b->w[k] = w;
 }
 
-/* The spheres' boxes after the grains', widened by their radius and reach. */
-static int search_build(search_t *sr, int n, const grain_world_t *world, double reach) {
+/* The bed's grid lists each sphere once, in the cell of its centre (a box of
+ * no width), so a query needs no stamps and leaves the shared grid as it
+ * was; it looks in the cells of its box widened by the largest radius. */
+struct grain_bed_s {
+  box_t *centre;
+  grid_t grid;
+  double rmax;
+};
+
+int grain_bed_build(const grain_world_t *world, grain_bed_t **out) {
+  *out = NULL;
+  grain_bed_t *bed = calloc(1, sizeof *bed);
+  if (!bed)
+    return err_set(SALTO_ERR_SYSTEM, "out of memory for the bed's grid");
   for (int s = 0; s < world->nspheres; ++s)
-    ball_box(&sr->box[n + s], world->spheres[s].c, world->spheres[s].r + 0.5 * reach + sr->margin);
-  return grid_build(&sr->grid, sr->box, n + world->nspheres, sr->size + reach, world);
+    bed->rmax = fmax(bed->rmax, world->spheres[s].r);
+  int rc = SALTO_OK;
+  if (world->nspheres > 0) {
+    bed->centre = malloc((size_t)world->nspheres * sizeof *bed->centre);
+    if (!bed->centre)
+      rc = err_set(SALTO_ERR_SYSTEM, "out of memory for the bed's grid");
+    for (int s = 0; s < world->nspheres && !rc; ++s)
+      ball_box(&bed->centre[s], world->spheres[s].c, 0.0);
+    if (!rc)
+      rc = grid_build(&bed->grid, bed->centre, world->nspheres, 2.0 * bed->rmax, world);
+  }
+  if (rc) {
+    grain_bed_free(bed);
+    return rc;
+  }
+  *out = bed;
+  return SALTO_OK;
+}
+
+void grain_bed_free(grain_bed_t *bed) {
+  if (!bed)
+    return;
+  grid_free(&bed->grid);
+  free(bed->centre);
+  free(bed);
+}
+
+/* What a bed query compares each sphere with: the box of the pass (query),
+ * the spheres' widening and the partners so far. */
+typedef struct {
+  const box_t *query;
+  const grain_world_t *world;
+  double reach, margin;
+  int n;
+  cand_list_t *out;
+} bed_visit_t;
+
+static void visit_bed(const grid_t *gr, size_t cell, int k, void *ctx) {
+  (void)k;
+  const bed_visit_t *v = ctx;
+  for (int q = gr->start[cell]; q < gr->start[cell + 1]; ++q) {
+    const int s = gr->item[q];
+    const geometry_sphere_t *sp = &v->world->spheres[s];
+    box_t b;
+    ball_box(&b, sp->c, sp->r + 0.5 * v->reach + v->margin);
+    if (boxes_overlap(gr, v->query, &b))
+      v->out->cand[v->out->n++] = v->n + s;
+  }
+}
+
+/* Appends the spheres whose boxes (radius, half the reach and the margin
+ * wide) overlap box b, as n + index, sorted. The cells looked in are those
+ * of b widened by the largest radius, half the reach and twice the margin:
+ * the second margin keeps a sphere at the edge of its cell from being
+ * missed by round-off in the cell's index. */
+static void bed_query(const grain_bed_t *bed, const grain_world_t *world, const box_t *b,
+                      double reach, double margin, int n, cand_list_t *out) {
+  if (world->nspheres == 0)
+    return;
+  box_t wide = *b;
+  for (int a = 0; a < 3; ++a)
+    wide.w[a] += bed->rmax + 0.5 * reach + 2.0 * margin;
+  const int first = out->n;
+  bed_visit_t v = {.query = b, .world = world, .reach = reach, .margin = margin, .n = n,
+                   .out = out};
+  grid_cells_of(&bed->grid, &wide, -1, visit_bed, &v);
+  qsort(out->cand + first, (size_t)(out->n - first), sizeof *out->cand, int_cmp);
+}
+
+/* What the passes share: the boxes of the grains (in id order), the grid
+ * over them, the bed's grid and the last query's partners. */
+typedef struct {
+  box_t *box;
+  grid_t grid;
+  const grain_bed_t *bed;
+  double reach; /* the pass's: the spheres' boxes are widened by half of it */
+  double size;  /* the largest body's diameter */
+  double margin; /* boxes are this much wider, so round-off cannot drop a pair */
+  cand_list_t cand; /* grains j < n, then spheres n + index, as the grid had them */
+} search_t;
+
+/* The partners after grain i (grains, then spheres) in sr->cand. */
+static void search_query(search_t *sr, int i, int n, const grain_world_t *world) {
+  grid_query(&sr->grid, i, &sr->cand);
+  bed_query(sr->bed, world, &sr->box[i], sr->reach, sr->margin, n, &sr->cand);
+}
+
+/* The grains' grid for a pass of this reach (the spheres' boxes widened by
+ * half of it). */
+static int search_build(search_t *sr, int n, const grain_world_t *world, double reach) {
+  sr->reach = reach;
+  return grid_build(&sr->grid, sr->box, n, sr->size + reach, world);
 }
 
 /* ---- lubrication (after the kick, on the velocities the drift uses) ---- */
@@ -571,13 +674,13 @@ static double sphere_gap(const grain_world_t *world, const body_t *A, const doub
   return sqrt(dot3(d, d)) - A->r - rb;
 }
 
-/* The grains and spheres of the grid's last query, in its order. */
-static void lubricate_grain(body_t *bd, int a, const int *order, int n, const grid_t *gr,
+/* The grains and spheres of the last query, in its order. */
+static void lubricate_grain(body_t *bd, int a, const int *order, int n, const cand_list_t *cl,
                             const grain_world_t *world, const grain_params_t *p, double dt) {
   body_t *A = &bd[a];
   double nv[3];
-  for (int q = 0; q < gr->ncand; ++q) {
-    const int j = gr->cand[q];
+  for (int q = 0; q < cl->n; ++q) {
+    const int j = cl->cand[q];
     if (j < n) {
       const body_t *B = &bd[order[j]];
       const double h = sphere_gap(world, A, B->x0, B->r, nv);
@@ -617,8 +720,8 @@ static int lubricate(body_t *bd, const int *order, int n, search_t *sr,
   }
   CHECK(search_build(sr, n, world, reach));
   for (int i = 0; i < n; ++i) {
-    grid_query(&sr->grid, i);
-    lubricate_grain(bd, order[i], order, n, &sr->grid, world, p, dt);
+    search_query(sr, i, n, world);
+    lubricate_grain(bd, order[i], order, n, &sr->cand, world, p, dt);
   }
   return SALTO_OK;
 }
@@ -796,9 +899,9 @@ static int detect_contacts(const body_t *bd, const grain_t *g, const int *order,
   CHECK(search_build(sr, n, world, world->gap));
   for (int i = 0; i < n; ++i) {
     const int a = order[i];
-    grid_query(&sr->grid, i);
-    for (int q = 0; q < sr->grid.ncand; ++q) {
-      const int j = sr->grid.cand[q];
+    search_query(sr, i, n, world);
+    for (int q = 0; q < sr->cand.n; ++q) {
+      const int j = sr->cand.cand[q];
       if (j < n)
         CHECK(detect_grain(bd, a, order[j], g[order[j]].id, world, p, dt, l));
       else
@@ -992,18 +1095,18 @@ static int project_overlaps(body_t *bd, const int *order, int n, search_t *sr, d
       const int a = order[i];
       if (beyond_skin(&bd[a], &xb[3 * i], skin))
         CHECK(overlap_search(bd, order, n, sr, xb, skin, world));
-      grid_query(&sr->grid, i);
-      for (int q = 0; q < sr->grid.ncand; ++q) {
-        const int j = sr->grid.cand[q];
+      search_query(sr, i, n, world);
+      for (int q = 0; q < sr->cand.n; ++q) {
+        const int j = sr->cand.cand[q];
         const int m = j < n ? project_grain(bd, a, order[j], world)
                             : project_sphere(bd, a, &world->spheres[j - n], world);
         moved |= m;
         if (m && (beyond_skin(&bd[a], &xb[3 * i], skin) ||
                   (j < n && beyond_skin(&bd[order[j]], &xb[3 * j], skin)))) {
           CHECK(overlap_search(bd, order, n, sr, xb, skin, world));
-          grid_query(&sr->grid, i);
+          search_query(sr, i, n, world);
           int next = 0;
-          while (next < sr->grid.ncand && sr->grid.cand[next] <= j)
+          while (next < sr->cand.n && sr->cand.cand[next] <= j)
             ++next;
           q = next - 1;
         }
@@ -1160,13 +1263,13 @@ static int soft_push(soft_list_t *l, const soft_pair_t *q) {
   return SALTO_OK;
 }
 
-/* The pairs of grain i (body a) that the grid's last query and the walls
- * give, in order. */
+/* The pairs of grain i (body a) that the last query and the walls give, in
+ * order. */
 static int soft_pairs_of(const body_t *bd, const grain_t *g, const int *order, int n, int i,
-                         const grid_t *gr, const grain_world_t *world, soft_list_t *l) {
+                         const cand_list_t *cl, const grain_world_t *world, soft_list_t *l) {
   const int a = order[i];
-  for (int q = 0; q < gr->ncand; ++q) {
-    const int j = gr->cand[q];
+  for (int q = 0; q < cl->n; ++q) {
+    const int j = cl->cand[q];
     const soft_pair_t p = j < n ? (soft_pair_t){.ia = i, .a = a, .b = order[j],
                                                 .kind = GRAIN_PARTNER_GRAIN,
                                                 .partner = g[order[j]].id, .key = j}
@@ -1350,8 +1453,8 @@ static int soft_search(const body_t *bd, const grain_t *g, const int *order, int
   CHECK(search_build(sr, n, world, world->gap));
   scratch->n = 0;
   for (int i = 0; i < n; ++i) {
-    grid_query(&sr->grid, i);
-    CHECK(soft_pairs_of(bd, g, order, n, i, &sr->grid, world, scratch));
+    search_query(sr, i, n, world);
+    CHECK(soft_pairs_of(bd, g, order, n, i, &sr->cand, world, scratch));
   }
   /* Merge: the old pairs that touched stay, with what they carry. */
   soft_list_t old = *l;
@@ -1449,9 +1552,7 @@ static int step_bodies(grain_t *g, int n, int *order, body_t *bd, contact_list_t
                        const grain_params_t *p, double dt, grain_history_t *history,
                        grain_contact_log_fn log, void *log_ctx) {
   CHECK(sort_by_id(g, n, order));
-  sr->size = 0.0;
-  for (int s = 0; s < world->nspheres; ++s)
-    sr->size = fmax(sr->size, 2.0 * world->spheres[s].r);
+  sr->size = 2.0 * sr->bed->rmax;
   for (int i = 0; i < n; ++i) {
     kick(&g[i], p, dt, &bd[i]);
     sr->size = fmax(sr->size, 2.0 * g[i].radius);
@@ -1492,14 +1593,21 @@ int grain_step(grain_t *g, int n, const grain_world_t *world, const grain_params
   int *order = malloc((size_t)n * sizeof *order);
   body_t *bd = malloc((size_t)n * sizeof *bd);
   double *xb = malloc((size_t)n * 3 * sizeof *xb);
-  search_t sr = {.box = malloc((size_t)(n + world->nspheres) * sizeof *sr.box)};
+  search_t sr = {.box = malloc((size_t)n * sizeof *sr.box),
+                .cand = {.cand = malloc((size_t)(n + world->nspheres) * sizeof *sr.cand.cand)}};
+  grain_bed_t *own_bed = NULL; /* a world without its bed's grid: one for this step */
   contact_list_t l = {0};
   int rc;
-  if (!order || !bd || !xb || !sr.box)
+  if (!order || !bd || !xb || !sr.box || !sr.cand.cand)
     rc = err_set(SALTO_ERR_SYSTEM, "out of memory for %d grains", n);
   else
+    rc = world->bed ? SALTO_OK : grain_bed_build(world, &own_bed);
+  sr.bed = world->bed ? world->bed : own_bed;
+  if (!rc)
     rc = step_bodies(g, n, order, bd, &l, &sr, xb, world, p, dt, history, log, log_ctx);
+  grain_bed_free(own_bed);
   grid_free(&sr.grid);
+  free(sr.cand.cand);
   free(sr.box);
   free(l.c);
   free(xb);
