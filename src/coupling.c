@@ -189,9 +189,16 @@ static int present(const coupling_t *c, int k) {
 
 /* The grain that contains the centre of local cell l, or -1. */
 static int grain_of_cell(const coupling_t *c, const int l[3]) {
+  const int gx = global_of(c->d, 0, l[0]);
+  if (gx < 0)
+    return -1; /* arm() fails for every grain */
   for (int k = 0; k < c->n; ++k) {
+    /* The x arm alone rules most grains out, and exactly as inside() would:
+     * |r_x| >= radius makes the rounded sum of squares >= radius^2. */
+    if (!present(c, k) || fabs(separation(c->d, 0, gx + 0.5, c->g[k].x[0])) >= c->g[k].radius)
+      continue;
     double r[3];
-    if (present(c, k) && arm(c->d, l, c->g[k].x, r) && inside(&c->g[k], r))
+    if (arm(c->d, l, c->g[k].x, r) && inside(&c->g[k], r))
       return k;
   }
   return -1;
