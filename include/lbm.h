@@ -60,6 +60,12 @@ void lbm_run_moments(const lbm_t *lb, size_t n, int len, double *rho, double *u[
 /* Borrowed: the boundary links (inlet scale, bed momentum). */
 boundary_t *lbm_boundary(lbm_t *lb);
 
+/* The runs of fluid cells along z, in (x, y, z) order: those of local plane x
+ * are [lbm_plane_run(lb, x), lbm_plane_run(lb, x + 1)), and run s holds
+ * lbm_run_len(lb, s) cells from index lbm_run_first(lb, s). */
+size_t lbm_plane_run(const lbm_t *lb, int x);
+size_t lbm_run_first(const lbm_t *lb, size_t s);
+int lbm_run_len(const lbm_t *lb, size_t s);
 /* Number of fluid cells of this slab. */
 size_t lbm_fluid_cells(const lbm_t *lb);
 

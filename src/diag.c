@@ -100,6 +100,71 @@ static void visit_fluid(const lbm_t *lb, cell_visit_fn fn, void *ctx) {
       }
 }
 
+/* The passes that run every few steps (the flow-rate controller's flux, the
+ * stability guard) take the fluid runs in pieces of up to PIECE cells: the
+ * moments of a piece in one loop across its cells, which vectorises, then the
+ * cells' terms added in cell order, as visit_fluid's callbacks add them. With
+ * a callback and lbm_cell_moments per cell they took 14% of the d30 periodic
+ * conduit's step (issue 14). */
+enum { PIECE = 64 };
+
+/* Population i's term in the moments of cell n + k: lb_moments's, less the
+ * products with c = 0. Adding +-0 leaves a sum that starts at +0 as it is,
+ * and where an infinite or NaN population is dropped so, the velocity is NaN
+ * either way. */
+#define PIECE_TERM(i)                                                    \
+  {                                                                      \
+    const double f = fd->f[(size_t)(i) * fd->ncell + n + (size_t)k] + lb_w[i]; \
+    r += f;                                                              \
+    if (lb_c[i][0])                                                      \
+      jx += f * lb_c[i][0];                                              \
+    if (naxes > 1 && lb_c[i][1])                                         \
+      jy += f * lb_c[i][1];                                              \
+    if (naxes > 1 && lb_c[i][2])                                         \
+      jz += f * lb_c[i][2];                                              \
+  }
+
+/* Density and the first naxes (1 or 3) velocity components of the len <=
+ * PIECE cells from index n along z: bit for bit lbm_cell_moments's (its
+ * nonzero terms in its order). */
+__attribute__((always_inline)) static inline void piece_moments(const field_t *fd,
+                                                                const double g[3], size_t n,
+                                                                int len, int naxes,
+                                                                double rho[PIECE],
+                                                                double u[3][PIECE]) {
+  _Pragma("omp simd")
+  for (int k = 0; k < len; ++k) {
+    double r = 0.0, jx = 0.0, jy = 0.0, jz = 0.0;
+    LB_FOR_EACH(PIECE_TERM)
+    rho[k] = r;
+    u[0][k] = (jx + 0.5 * r * g[0]) / r;
+    if (naxes > 1) {
+      u[1][k] = (jy + 0.5 * r * g[1]) / r;
+      u[2][k] = (jz + 0.5 * r * g[2]) / r;
+    }
+  }
+}
+#undef PIECE_TERM
+
+/* The sum of rho u_x over the fluid cells of local plane x, in (y, z) order.
+ * The runs hold the cells a moving grain covers too (the sweeps take them):
+ * not part of the flow, they are skipped. */
+static double plane_flux(const lbm_t *lb, int x) {
+  const field_t *fd = lbm_field((lbm_t *)lb);
+  const double *g = lbm_collide_params(lb)->g;
+  double rho[PIECE], u[3][PIECE], sum = 0.0;
+  for (size_t s = lbm_plane_run(lb, x); s < lbm_plane_run(lb, x + 1); ++s)
+    for (int p = 0, len = lbm_run_len(lb, s); p < len; p += PIECE) {
+      const int m = len - p < PIECE ? len - p : PIECE;
+      const size_t n = lbm_run_first(lb, s) + (size_t)p;
+      piece_moments(fd, g, n, m, 1, rho, u);
+      for (int k = 0; k < m; ++k)
+        if (fd->solid[n + (size_t)k] == CELL_FLUID)
+          sum += rho[k] * u[0][k];
+    }
+  return sum;
+}
+
 /* k sums over the fluid cells, each cell adding to the k values of its plane. */
 typedef struct {
   double *planes;
@@ -162,48 +227,56 @@ int diag_totals(const lbm_t *lb, diag_totals_t *t) {
   return SALTO_OK;
 }
 
-typedef struct {
-  const decomp_t *d;
-  double max_speed;
-  long long first; /* global index of the first bad cell, LLONG_MAX: none */
-  double rho, speed;
-  double *planes;  /* per local plane: the sum of rho - 1 and the count of fluid cells */
-} check_ctx_t;
-
-static void check_cell(void *ctx, const fluid_cell_t *c) {
-  check_ctx_t *k = ctx;
-  /* rho - 1, not rho: the sum keeps the digits of a small excess. */
-  k->planes[2 * c->x] += c->rho - 1.0;
-  k->planes[2 * c->x + 1] += 1.0;
-  if (k->first != LLONG_MAX)
-    return;
-  const double speed = sqrt(c->u[0] * c->u[0] + c->u[1] * c->u[1] + c->u[2] * c->u[2]);
-  if (!(isfinite(c->rho) && c->rho > 0.0 && speed <= k->max_speed)) {
-    k->first = ((long long)c->g[0] * k->d->n[1] + c->g[1]) * k->d->n[2] + c->g[2];
-    k->rho = c->rho;
-    k->speed = speed;
-  }
-}
-
 int diag_check(const lbm_t *lb, long step, double max_speed, double *mean_density) {
   const decomp_t *d = lbm_decomp(lb);
-  check_ctx_t k = {.d = d, .max_speed = max_speed, .first = LLONG_MAX};
-  if (!(k.planes = calloc(2 * (size_t)d->nx, sizeof *k.planes)))
+  const field_t *fd = lbm_field((lbm_t *)lb);
+  const double *g = lbm_collide_params(lb)->g;
+  /* per local plane: the sum of rho - 1 and the count of fluid cells */
+  double *planes = calloc(2 * (size_t)d->nx, sizeof *planes);
+  if (!planes)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the stability check");
-  visit_fluid(lb, check_cell, &k);
+  long long first = LLONG_MAX; /* global index of the first bad cell, LLONG_MAX: none */
+  double seen[2] = {0.0, 0.0}; /* its density and speed */
+  double rho[PIECE], u[3][PIECE];
+  for (int x = 0; x < d->nx; ++x)
+    for (size_t s = lbm_plane_run(lb, x); s < lbm_plane_run(lb, x + 1); ++s)
+      for (int p = 0, len = lbm_run_len(lb, s); p < len; p += PIECE) {
+        const int m = len - p < PIECE ? len - p : PIECE;
+        const size_t n = lbm_run_first(lb, s) + (size_t)p;
+        piece_moments(fd, g, n, m, 3, rho, u);
+        const uint8_t *solid = fd->solid + n; /* grain-covered cells: as in plane_flux */
+        for (int k = 0; k < m; ++k)
+          if (solid[k] == CELL_FLUID) {
+            /* rho - 1, not rho: the sum keeps the digits of a small excess. */
+            planes[2 * x] += rho[k] - 1.0;
+            planes[2 * x + 1] += 1.0;
+          }
+        for (int k = 0; k < m && first == LLONG_MAX; ++k) {
+          if (solid[k] != CELL_FLUID)
+            continue;
+          const double speed = sqrt(u[0][k] * u[0][k] + u[1][k] * u[1][k] + u[2][k] * u[2][k]);
+          if (!(isfinite(rho[k]) && rho[k] > 0.0 && speed <= max_speed)) {
+            const size_t c = n + (size_t)k; /* field_index's inverse: y, z of the cell */
+            const long long y = (long long)(c / fd->lz % fd->ly) - 1;
+            const long long z = (long long)(c % fd->lz) - 1;
+            first = ((long long)(d->x0 + x) * d->n[1] + y) * d->n[2] + z;
+            seen[0] = rho[k];
+            seen[1] = speed;
+          }
+        }
+      }
   double sums[2];
-  const int rc = ordered_sum(d, k.planes, 2, sums);
-  free(k.planes);
+  const int rc = ordered_sum(d, planes, 2, sums);
+  free(planes);
   CHECK(rc);
   *mean_density = 1.0 + sums[0] / sums[1];
   long long global_first = LLONG_MAX;
-  MPI_Allreduce(&k.first, &global_first, 1, MPI_LONG_LONG, MPI_MIN, d->comm);
+  MPI_Allreduce(&first, &global_first, 1, MPI_LONG_LONG, MPI_MIN, d->comm);
   if (global_first == LLONG_MAX)
     return SALTO_OK;
   /* The owner of the first bad cell tells everyone what it saw. */
-  int owner = k.first == global_first ? d->rank : -1, root = -1;
+  int owner = first == global_first ? d->rank : -1, root = -1;
   MPI_Allreduce(&owner, &root, 1, MPI_INT, MPI_MAX, d->comm);
-  double seen[2] = {k.rho, k.speed};
   MPI_Bcast(seen, 2, MPI_DOUBLE, root, d->comm);
   const int gz = (int)(global_first % d->n[2]), gy = (int)(global_first / d->n[2] % d->n[1]);
   const int gx = (int)(global_first / ((long long)d->n[1] * d->n[2]));
@@ -252,18 +325,14 @@ int diag_poiseuille_error(const lbm_t *lb, int wall, int flow, double g, double 
   return SALTO_OK;
 }
 
-static void add_mass_flux(void *ctx, const fluid_cell_t *c) {
-  double *planes = ctx;
-  planes[c->x] += c->rho * c->u[0];
-}
-
 int diag_flow_rates(const lbm_t *lb, double *first, double *last) {
   const decomp_t *d = lbm_decomp(lb);
   double *planes = calloc((size_t)d->nx, sizeof *planes);
   double *all = malloc((size_t)d->n[0] * sizeof *all);
   int rc = planes && all ? SALTO_OK : err_set(SALTO_ERR_SYSTEM, "out of memory for the flow rates");
   if (!rc) {
-    visit_fluid(lb, add_mass_flux, planes);
+    for (int x = 0; x < d->nx; ++x)
+      planes[x] = plane_flux(lb, x);
     rc = gather_planes(d, planes, 1, all);
   }
   if (!rc) {
@@ -280,7 +349,8 @@ int diag_mean_flux(const lbm_t *lb, double *mean) {
   double *planes = calloc((size_t)d->nx, sizeof *planes);
   if (!planes)
     return err_set(SALTO_ERR_SYSTEM, "out of memory for the flow rate");
-  visit_fluid(lb, add_mass_flux, planes);
+  for (int x = 0; x < d->nx; ++x)
+    planes[x] = plane_flux(lb, x);
   double total = 0.0;
   const int rc = diag_sum_planes(d, planes, 1, 0, d->n[0], &total);
   free(planes);

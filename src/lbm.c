@@ -419,6 +419,9 @@ void lbm_set_acceleration(lbm_t *lb, const double g[3]) {
   for (int a = 0; a < 3; ++a)
     lb->cp.g[a] = g[a];
 }
+size_t lbm_plane_run(const lbm_t *lb, int x) { return lb->plane_span[x]; }
+size_t lbm_run_first(const lbm_t *lb, size_t s) { return lb->span_first[s]; }
+int lbm_run_len(const lbm_t *lb, size_t s) { return lb->span_len[s]; }
 size_t lbm_fluid_cells(const lbm_t *lb) { return lb->fluid_cells; }
 boundary_t *lbm_boundary(lbm_t *lb) { return lb->bound; }
 
