@@ -285,16 +285,41 @@ static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
 
 /* ---- the mask ---- */
 
-/* Local indices along axis a whose cells lie within reach of grain g (at
- * most NEAR_MAX: coupling_create refuses larger grains). */
-static int near_axis(const coupling_t *c, const grain_t *g, int a, int *list) {
+/* Beyond this |centre| the separations' own rounding could exceed the plane
+ * near_axis spares for it. */
+static const double FAR_CENTRE = 1099511627776.0; /* 2^40 */
+
+/* Local indices along axis a, in order, whose cells' centres lie within
+ * reach of grain g's (at most NEAR_MAX: coupling_create refuses larger
+ * grains). Only the planes about the centre and its periodic images are
+ * tested, a plane to spare each side for the rounding: scanning the whole
+ * slab for each grain cost the square of the grains. */
+static int near_axis(const coupling_t *c, const grain_t *g, int a, double reach, int *list) {
   const field_t *fd = lbm_field(c->lb);
-  const int lo = -1, hi = (a == 0 ? fd->nx : a == 1 ? fd->ny : fd->nz) + 1;
-  int m = 0;
-  for (int l = lo; l < hi && m < NEAR_MAX; ++l) {
-    const int gl = global_of(c->d, a, l);
-    if (gl >= 0 && fabs(separation(c->d, a, gl + 0.5, g->x[a])) < g->radius + 1.0)
-      list[m++] = l;
+  const int top = a == 0 ? fd->nx : a == 1 ? fd->ny : fd->nz; /* the far ghost plane */
+  const int origin = a == 0 ? c->d->x0 : 0, period = c->d->n[a];
+  const int periodic = c->d->periodic[a];
+  const double x = g->x[a];
+  const int far = !(fabs(x) < FAR_CENTRE); /* or not finite: test every plane */
+  const double centre = periodic && !far ? fmod(x, period) : x;
+  int k0 = 0, k1 = 0; /* the images' range */
+  if (periodic && !far) {
+    k0 = (int)floor((origin - 2 - centre - reach) / period);
+    k1 = (int)ceil((origin + top + 1 - centre + reach) / period);
+  }
+  int m = 0, next = -1; /* the first plane not yet tested */
+  for (int k = k0; k <= k1; ++k) {
+    const double image = centre + (double)k * period - origin - 0.5;
+    const double lo = far ? -1.0 : fmax(floor(image - reach) - 1.0, next);
+    const double hi = far ? top : fmin(ceil(image + reach) + 1.0, top);
+    if (lo > hi)
+      continue;
+    for (int l = (int)lo; l <= (int)hi && m < NEAR_MAX; ++l) {
+      const int gl = global_of(c->d, a, l);
+      if (gl >= 0 && fabs(separation(c->d, a, gl + 0.5, x)) < reach)
+        list[m++] = l;
+    }
+    next = (int)hi + 1;
   }
   return m;
 }
@@ -385,7 +410,9 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
       continue;
     const grain_t *g = &c->g[k];
     int *lx = c->axis_list[0], *ly = c->axis_list[1], *lz = c->axis_list[2];
-    const int mx = near_axis(c, g, 0, lx), my = near_axis(c, g, 1, ly), mz = near_axis(c, g, 2, lz);
+    const double reach = g->radius + 1.0;
+    const int mx = near_axis(c, g, 0, reach, lx), my = near_axis(c, g, 1, reach, ly),
+              mz = near_axis(c, g, 2, reach, lz);
     /* Room for the grain's whole box at once: one grow per grain, not per cell. */
     rc = grow((void **)&c->cells, &c->capcells, c->ncells + (size_t)mx * my * mz, sizeof *c->cells);
     for (int a = 0; a < mx && !rc; ++a)
