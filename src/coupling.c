@@ -106,6 +106,10 @@ struct coupling_s {
   int32_t *grain_at;
   size_t *fresh;           /* owned scratch: candidates, uncovered cells */
   size_t nfresh, capfresh;
+  /* Owned scratch: the grains an uncovered cell may have come out of, by its
+   * x plane: plane l's are near[near_start[l] .. near_start[l + 1]). */
+  int *near, *near_start;
+  size_t capnear, capnear_start;
   link_t *links;
   size_t nlinks, caplinks;
   coupling_contact_t *log; /* root: the contact log */
@@ -394,6 +398,45 @@ static void refill(coupling_t *c, int odd, size_t n, const int l[3], int k, doub
   momentum_of(f, p);
 }
 
+/* Lists the present grains near each owned x plane, in index order, for the
+ * search of an uncovered cell's grain: a grain it may pick (s < 1) has
+ * |r_x| <= |r| < radius + 1, and the list's reach spares a cell over that
+ * for the rounding, so the search over a plane's list picks what a search
+ * over every grain would. */
+static int list_near(coupling_t *c) {
+  const int nx = lbm_field(c->lb)->nx;
+  int *planes = c->axis_list[0];
+  int rc = grow((void **)&c->near_start, &c->capnear_start, (size_t)nx + 2, sizeof *c->near_start);
+  if (rc)
+    return rc;
+  int *start = c->near_start;
+  memset(start, 0, ((size_t)nx + 2) * sizeof *start);
+  /* Counted into start[l + 2], summed, then placed at start[l + 1]++, which
+   * leaves plane l's at start[l] .. start[l + 1]. */
+  for (int pass = 0; pass < 2 && !rc; ++pass) {
+    for (int k = 0; k < c->n; ++k) {
+      if (!present(c, k))
+        continue;
+      const int m = near_axis(c, &c->g[k], 0, c->g[k].radius + 2.0, planes);
+      for (int q = 0; q < m; ++q) {
+        const int l = planes[q];
+        if (l < 0 || l >= nx)
+          continue; /* a ghost plane: its cells are not refilled here */
+        if (pass == 0)
+          ++start[l + 2];
+        else
+          c->near[start[l + 1]++] = k;
+      }
+    }
+    if (pass == 0) {
+      for (int l = 2; l < nx + 2; ++l)
+        start[l] += start[l - 1];
+      rc = grow((void **)&c->near, &c->capnear, (size_t)start[nx + 1], sizeof *c->near);
+    }
+  }
+  return rc;
+}
+
 /* Marks the cells inside the moving grains; the momentum of the fluid cells
  * they cover goes to them, the cells they leave are refilled (odd: the layout). */
 static int update_mask(coupling_t *c, int odd, int exchange) {
@@ -450,6 +493,8 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
     c->fresh[c->nfresh++] = n;
   }
   free(old);
+  if (!rc && c->nfresh)
+    rc = list_near(c);
   for (size_t q = 0; q < c->nfresh && !rc; ++q) {
     const size_t n = c->fresh[q];
     int l[3];
@@ -460,9 +505,10 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
      * grain left the run). */
     int k = -1;
     double best = INFINITY;
-    for (int j = 0; j < c->n; ++j) {
+    for (int i = c->near_start[l[0]]; i < c->near_start[l[0] + 1]; ++i) {
+      const int j = c->near[i];
       double r[3];
-      if (present(c, j) && arm(c->d, l, c->g[j].x, r)) {
+      if (arm(c->d, l, c->g[j].x, r)) {
         const double s = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - c->g[j].radius;
         if (s < best && s < 1.0)
           best = s, k = j;
@@ -1731,6 +1777,8 @@ void coupling_free(coupling_t **c) {
   free(p->cells);
   free(p->grain_at);
   free(p->fresh);
+  free(p->near);
+  free(p->near_start);
   free(p->links);
   free(p->log);
   free(p);
