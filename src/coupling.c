@@ -106,6 +106,10 @@ struct coupling_s {
   int32_t *grain_at;
   size_t *fresh;           /* owned scratch: candidates, uncovered cells */
   size_t nfresh, capfresh;
+  /* Owned scratch: the grains an uncovered cell may have come out of, by its
+   * x plane: plane l's are near[near_start[l] .. near_start[l + 1]). */
+  int *near, *near_start;
+  size_t capnear, capnear_start;
   link_t *links;
   size_t nlinks, caplinks;
   coupling_contact_t *log; /* root: the contact log */
@@ -285,16 +289,41 @@ static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
 
 /* ---- the mask ---- */
 
-/* Local indices along axis a whose cells lie within reach of grain g (at
- * most NEAR_MAX: coupling_create refuses larger grains). */
-static int near_axis(const coupling_t *c, const grain_t *g, int a, int *list) {
+/* Beyond this |centre| the separations' own rounding could exceed the plane
+ * near_axis spares for it. */
+static const double FAR_CENTRE = 1099511627776.0; /* 2^40 */
+
+/* Local indices along axis a, in order, whose cells' centres lie within
+ * reach of grain g's (at most NEAR_MAX: coupling_create refuses larger
+ * grains). Only the planes about the centre and its periodic images are
+ * tested, a plane to spare each side for the rounding: scanning the whole
+ * slab for each grain cost the square of the grains. */
+static int near_axis(const coupling_t *c, const grain_t *g, int a, double reach, int *list) {
   const field_t *fd = lbm_field(c->lb);
-  const int lo = -1, hi = (a == 0 ? fd->nx : a == 1 ? fd->ny : fd->nz) + 1;
-  int m = 0;
-  for (int l = lo; l < hi && m < NEAR_MAX; ++l) {
-    const int gl = global_of(c->d, a, l);
-    if (gl >= 0 && fabs(separation(c->d, a, gl + 0.5, g->x[a])) < g->radius + 1.0)
-      list[m++] = l;
+  const int top = a == 0 ? fd->nx : a == 1 ? fd->ny : fd->nz; /* the far ghost plane */
+  const int origin = a == 0 ? c->d->x0 : 0, period = c->d->n[a];
+  const int periodic = c->d->periodic[a];
+  const double x = g->x[a];
+  const int far = !(fabs(x) < FAR_CENTRE); /* or not finite: test every plane */
+  const double centre = periodic && !far ? fmod(x, period) : x;
+  int k0 = 0, k1 = 0; /* the images' range */
+  if (periodic && !far) {
+    k0 = (int)floor((origin - 2 - centre - reach) / period);
+    k1 = (int)ceil((origin + top + 1 - centre + reach) / period);
+  }
+  int m = 0, next = -1; /* the first plane not yet tested */
+  for (int k = k0; k <= k1; ++k) {
+    const double image = centre + (double)k * period - origin - 0.5;
+    const double lo = far ? -1.0 : fmax(floor(image - reach) - 1.0, next);
+    const double hi = far ? top : fmin(ceil(image + reach) + 1.0, top);
+    if (lo > hi)
+      continue;
+    for (int l = (int)lo; l <= (int)hi && m < NEAR_MAX; ++l) {
+      const int gl = global_of(c->d, a, l);
+      if (gl >= 0 && fabs(separation(c->d, a, gl + 0.5, x)) < reach)
+        list[m++] = l;
+    }
+    next = (int)hi + 1;
   }
   return m;
 }
@@ -369,6 +398,45 @@ static void refill(coupling_t *c, int odd, size_t n, const int l[3], int k, doub
   momentum_of(f, p);
 }
 
+/* Lists the present grains near each owned x plane, in index order, for the
+ * search of an uncovered cell's grain: a grain it may pick (s < 1) has
+ * |r_x| <= |r| < radius + 1, and the list's reach spares a cell over that
+ * for the rounding, so the search over a plane's list picks what a search
+ * over every grain would. */
+static int list_near(coupling_t *c) {
+  const int nx = lbm_field(c->lb)->nx;
+  int *planes = c->axis_list[0];
+  int rc = grow((void **)&c->near_start, &c->capnear_start, (size_t)nx + 2, sizeof *c->near_start);
+  if (rc)
+    return rc;
+  int *start = c->near_start;
+  memset(start, 0, ((size_t)nx + 2) * sizeof *start);
+  /* Counted into start[l + 2], summed, then placed at start[l + 1]++, which
+   * leaves plane l's at start[l] .. start[l + 1]. */
+  for (int pass = 0; pass < 2 && !rc; ++pass) {
+    for (int k = 0; k < c->n; ++k) {
+      if (!present(c, k))
+        continue;
+      const int m = near_axis(c, &c->g[k], 0, c->g[k].radius + 2.0, planes);
+      for (int q = 0; q < m; ++q) {
+        const int l = planes[q];
+        if (l < 0 || l >= nx)
+          continue; /* a ghost plane: its cells are not refilled here */
+        if (pass == 0)
+          ++start[l + 2];
+        else
+          c->near[start[l + 1]++] = k;
+      }
+    }
+    if (pass == 0) {
+      for (int l = 2; l < nx + 2; ++l)
+        start[l] += start[l - 1];
+      rc = grow((void **)&c->near, &c->capnear, (size_t)start[nx + 1], sizeof *c->near);
+    }
+  }
+  return rc;
+}
+
 /* Marks the cells inside the moving grains; the momentum of the fluid cells
  * they cover goes to them, the cells they leave are refilled (odd: the layout). */
 static int update_mask(coupling_t *c, int odd, int exchange) {
@@ -385,7 +453,9 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
       continue;
     const grain_t *g = &c->g[k];
     int *lx = c->axis_list[0], *ly = c->axis_list[1], *lz = c->axis_list[2];
-    const int mx = near_axis(c, g, 0, lx), my = near_axis(c, g, 1, ly), mz = near_axis(c, g, 2, lz);
+    const double reach = g->radius + 1.0;
+    const int mx = near_axis(c, g, 0, reach, lx), my = near_axis(c, g, 1, reach, ly),
+              mz = near_axis(c, g, 2, reach, lz);
     /* Room for the grain's whole box at once: one grow per grain, not per cell. */
     rc = grow((void **)&c->cells, &c->capcells, c->ncells + (size_t)mx * my * mz, sizeof *c->cells);
     for (int a = 0; a < mx && !rc; ++a)
@@ -423,6 +493,8 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
     c->fresh[c->nfresh++] = n;
   }
   free(old);
+  if (!rc && c->nfresh)
+    rc = list_near(c);
   for (size_t q = 0; q < c->nfresh && !rc; ++q) {
     const size_t n = c->fresh[q];
     int l[3];
@@ -433,9 +505,10 @@ static int update_mask(coupling_t *c, int odd, int exchange) {
      * grain left the run). */
     int k = -1;
     double best = INFINITY;
-    for (int j = 0; j < c->n; ++j) {
+    for (int i = c->near_start[l[0]]; i < c->near_start[l[0] + 1]; ++i) {
+      const int j = c->near[i];
       double r[3];
-      if (present(c, j) && arm(c->d, l, c->g[j].x, r)) {
+      if (arm(c->d, l, c->g[j].x, r)) {
         const double s = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) - c->g[j].radius;
         if (s < best && s < 1.0)
           best = s, k = j;
@@ -1704,6 +1777,8 @@ void coupling_free(coupling_t **c) {
   free(p->cells);
   free(p->grain_at);
   free(p->fresh);
+  free(p->near);
+  free(p->near_start);
   free(p->links);
   free(p->log);
   free(p);
