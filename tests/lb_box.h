@@ -28,6 +28,13 @@ static inline void box_open(box_t *b, int nx, int ny, int nz, const int periodic
   assert_int_equal(lbm_create(&b->d, cp, solid, ctx, &b->lb), SALTO_OK);
 }
 
+/* A sphere of solid cells for box_open: ctx is its centre x, y, z and radius. */
+static inline int box_sphere_solid(void *ctx, int x, int y, int z) {
+  const double *s = ctx;
+  const double dx = x + 0.5 - s[0], dy = y + 0.5 - s[1], dz = z + 0.5 - s[2];
+  return dx * dx + dy * dy + dz * dz < s[3] * s[3];
+}
+
 static inline void box_close(box_t *b) {
   lbm_free(&b->lb);
   assert_null(b->lb);

@@ -7,12 +7,6 @@
 #include "diag.h"
 #include "lb_box.h"
 
-static int sphere_solid(void *ctx, int x, int y, int z) {
-  const double *s = ctx; /* centre x, y, z, radius */
-  const double dx = x + 0.5 - s[0], dy = y + 0.5 - s[1], dz = z + 0.5 - s[2];
-  return dx * dx + dy * dy + dz * dz < s[3] * s[3];
-}
-
 static void wavy_init(const int g[3], const int n[3], double *rho, double u[3], double du[3][3]) {
   (void)du;
   const double k = 2.0 * M_PI;
@@ -28,7 +22,7 @@ static void wavy_init(const int g[3], const int n[3], double *rho, double u[3], 
 static void open_flow(box_t *b, double *sphere) {
   const int periodic[3] = {1, 1, 1};
   const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.56, .g = {2e-5, 1e-6, 0}};
-  box_open(b, 7, 5, 150, periodic, &cp, sphere_solid, sphere);
+  box_open(b, 7, 5, 150, periodic, &cp, box_sphere_solid, sphere);
   box_init(b, wavy_init);
   box_run(b, 4);
 }

@@ -23,12 +23,6 @@ static double box_mass(box_t *b) {
 
 /* ---- mass in a periodic box with an obstacle ---- */
 
-static int sphere_solid(void *ctx, int x, int y, int z) {
-  const double *s = ctx; /* centre x, y, z, radius */
-  const double dx = x + 0.5 - s[0], dy = y + 0.5 - s[1], dz = z + 0.5 - s[2];
-  return dx * dx + dy * dy + dz * dz < s[3] * s[3];
-}
-
 static void wavy_init(const int g[3], const int n[3], double *rho, double u[3], double du[3][3]) {
   (void)du;
   const double k = 2.0 * M_PI;
@@ -46,7 +40,7 @@ static void test_mass_conserved_periodic_box(void **state) {
   double sphere[4] = {8.0, 7.0, 9.0, 3.5};
   box_t b;
   const collide_params_t cp = {.kind = COLLIDE_BGK, .omega = 1.0 / 0.56, .g = {g[0], g[1], g[2]}};
-  box_open(&b, 16, 14, 18, periodic, &cp, sphere_solid, sphere);
+  box_open(&b, 16, 14, 18, periodic, &cp, box_sphere_solid, sphere);
   box_init(&b, wavy_init);
   const double m0 = box_mass(&b);
   box_run(&b, 1000);
