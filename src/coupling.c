@@ -294,8 +294,8 @@ static void add_momentum(coupling_t *c, int64_t *sums, int k, const double p[3],
 static const double FAR_CENTRE = 1099511627776.0; /* 2^40 */
 
 /* Local indices along axis a, in order, whose cells' centres lie within
- * reach of grain g's (at most NEAR_MAX: coupling_create refuses larger
- * grains). Only the planes about the centre and its periodic images are
+ * reach of grain g's (at most NEAR_MAX, which only a grain of some 500
+ * cells' radius would reach). Only the planes about the centre and its periodic images are
  * tested, a plane to spare each side for the rounding: scanning the whole
  * slab for each grain cost the square of the grains. */
 static int near_axis(const coupling_t *c, const grain_t *g, int a, double reach, int *list) {
@@ -1727,10 +1727,11 @@ int coupling_create(lbm_t *lb, const coupling_options_t *o, const coupling_grain
     rc = grain_bed_build(&c->o.world, &c->bed);
     c->o.world.bed = c->bed;
   }
+  rc = err_agree(c->d->comm, rc); /* release below broadcasts: all ranks or none */
   if (!rc) {
     memcpy(c->all, g, (size_t)n * sizeof *g);
     qsort(c->all, (size_t)n, sizeof *c->all, by_id);
-    /* A waiting grain's state is the one it will be released with, so that a
+    /* A waiting grain's state is the one of its first place, so that a
      * checkpoint taken before its release names it by its id. */
     for (int k = 0; k < n; ++k)
       c->g[k] = c->all[k].g;

@@ -113,8 +113,10 @@ static int read_source(const scene_t *s, const sim_options_t *o, source_t *src) 
   src->count = (int)scene_int(s, "grains.source_count");
   src->radius = 0.5 * scene_real(s, "grains.diameter") / u->dx;
   const double patience = scene_real(s, "grains.source_patience");
-  const long steps = lround((patience > 0 ? patience : 1 / src->rate) / u->dt);
-  src->patience = steps > 0 ? steps : 1;
+  /* At least a step; a patience meant as "never" is held at 2^61 steps, below
+   * where lround overflows and a step count plus it would. */
+  const double steps = (patience > 0 ? patience : 1 / src->rate) / u->dt;
+  src->patience = steps < 1 ? 1 : lround(fmin(steps, 0x1p61));
   src->velocity = scene_choice(s, "grains.source_velocity");
   const double v = scene_real(s, "grains.source_velocity_x");
   src->speed = units_velocity_to_lattice(u, v);
